@@ -35,8 +35,10 @@ def test_avsph_converges_on_sod(sod_avsph, q):
     assert e[0] > 1.4 * e[1] > 1.4**2 * e[2]  # measured rates ~0.7 (L1(rho) 0.0185, 0.0115, 0.0069)
 
 
-def test_avsph_conserves_momentum_and_energy(sod_avsph):
-    _, p, result, start = sod_avsph[400]
+def test_avsph_conserves_momentum_and_energy():
+    """With the tube's ends free (no walls) every force is internal."""
+    p, result, start = run_deck(load_deck(DECKS / "sod.toml", ["scheme.kind=avsph", "bodies.*.spacing=0.0025",
+                                                              "walls=[]"]))
     end = Totals.of(p)
     assert abs(end.momentum[0] - start.momentum[0]) < 1e-13 * start.momentum_scale
     assert result.conservation["energy_relative"] < 1e-4

@@ -93,10 +93,11 @@ def test_shock_and_contact_positions(sod_runs):
 
 
 @pytest.mark.parametrize("order", [1, 2])
-def test_conservation(sod_runs, order):
+def test_conservation(order):
     """Mass exactly; momentum to round-off (pair forces are antisymmetric bit for bit); total
-    energy to round-off with the conservative (time-centred) energy update."""
-    _, result, p, start = sod_runs[400, order]
+    energy to round-off with the conservative (time-centred) energy update. The tube's ends
+    are left free (no walls), so that every force is internal."""
+    p, result, start = run_sod(100, order, "walls=[]")
     end = Totals.of(p)
     assert end.mass == start.mass
     assert abs(end.momentum[0] - start.momentum[0]) < 1e-13 * start.momentum_scale
@@ -112,12 +113,14 @@ def test_literal_energy_update_does_not_conserve_energy():
 
 
 def test_ends_do_not_disturb_the_window(sod_runs):
-    """The buffer particles beyond |x| = 0.5 expand into vacuum from |x| = 1; by t = 0.2 what
-    that sends inward has not reached -0.4 < x < 0.4: moving the ends out to |x| = 1.5 changes
-    nothing there (checked at the coarsest resolution, where the kernel reaches farthest)."""
+    """The walls at |x| = 1 close the tube; by t = 0.2 nothing from them has reached
+    -0.4 < x < 0.4: moving the gas and its walls out to |x| = 1.5 changes nothing there
+    (checked at the coarsest resolution, where the kernel reaches farthest)."""
     near = sod_runs[100, 2][2]
-    far, _, _ = run_sod(100, 2, "bodies.0.shape.min=[-1.5]", "bodies.1.shape.max=[1.5]")
+    far, _, _ = run_sod(100, 2, "bodies.0.shape.min=[-1.5]", "bodies.1.shape.max=[1.5]",
+                        "walls.0.point=[-1.5]", "walls.1.point=[1.5]")
     window = (near.x[:, 0] > -0.4) & (near.x[:, 0] < 0.4)
     order = np.argsort(far.x[:, 0])
     rho_far = np.interp(near.x[window, 0], far.x[order, 0], far.rho[order])
     assert np.max(np.abs(near.rho[window] - rho_far)) < 1e-8
+
