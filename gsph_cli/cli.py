@@ -1,4 +1,4 @@
-"""The `gsph` command: run, check and document decks.
+"""The `gsph` command: run, check and document decks; sweep families of them.
 
 Exit codes: 0 success; 2 bad input (deck, options, output folder); 3 the run went
 unstable; 4 output could not be written during the run; 130/143 interrupted by
@@ -51,7 +51,17 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="print only errors")
     check = sub.add_parser("check", help="validate a deck and describe the case, without running it")
     deck_args(check)
-    sub.add_parser("keys", help="print the reference table of every deck key (Markdown)")
+    keys = sub.add_parser("keys", help="print the reference table of every deck key (Markdown)")
+    keys.add_argument("--sweep", action="store_true", help="the keys of a sweep file instead")
+    sweep = sub.add_parser("sweep", help="run a family of deck variants; score each against its cost")
+    sweep.add_argument("sweep", type=Path, help="TOML sweep file")
+    sweep.add_argument("--jobs", type=int, default=None,
+                       help="points run at once on this machine, one thread each (default: every core)")
+    sweep.add_argument("--dask", metavar="ADDRESS", help="run the points on the Dask distributed cluster at "
+                       "ADDRESS (e.g. tcp://host:8786); needs pip install 'gsph[dask]'")
+    sweep.add_argument("--target-error", type=float, default=None, metavar="E",
+                       help="print the cheapest configuration whose error metric is at most E")
+    sweep.add_argument("--list", action="store_true", help="list the points and their overrides; run nothing")
     return ap
 
 
@@ -61,8 +71,11 @@ def main(argv=None) -> int:
     try:
         if args.command == "keys":
             from gsph_cli.deck.reference import reference_table
-            print(reference_table())
+            from gsph_cli.sweep.spec import SWEEP
+            print(reference_table(SWEEP) if args.sweep else reference_table())
             return EXIT_OK
+        if args.command == "sweep":
+            return _sweep(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
             return _check(deck)
@@ -70,6 +83,29 @@ def main(argv=None) -> int:
     except DeckError as exc:
         err.print(f"[red]error:[/red] {exc}", markup=True, highlight=False)
         return EXIT_BAD_INPUT
+
+
+def _sweep(args, err: Console) -> int:
+    from gsph_cli.sweep import load_sweep
+    from gsph_cli.sweep.driver import run_sweep
+
+    if args.jobs is not None and args.jobs < 1:
+        err.print(f"error: --jobs must be at least 1, got {args.jobs}")
+        return EXIT_BAD_INPUT
+    if args.target_error is not None and not args.target_error > 0:
+        err.print(f"error: --target-error must be > 0, got {args.target_error}")
+        return EXIT_BAD_INPUT
+    if args.dask:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            err.print("error: --dask needs dask.distributed: pip install 'gsph[dask]'")
+            return EXIT_BAD_INPUT
+    sweep = load_sweep(args.sweep)
+    console = Console(highlight=False, soft_wrap=True)
+    if not console.is_terminal:
+        console.width = 200  # a log keeps the whole table; a terminal wraps it to fit
+    return run_sweep(sweep, args.jobs, args.dask, args.target_error, args.list, console, err)
 
 
 def _check(deck: dict) -> int:
@@ -221,6 +257,7 @@ def _run(deck: dict, args, err: Console) -> int:
         "particle_steps_per_second": result.particle_steps_per_second,
         "wall_seconds": result.wall,
         "stage_seconds": result.stages,
+        "peak_memory_bytes": peak_memory_bytes(),
         "conservation": result.conservation,
         "diagnosis": result.diagnosis,
         "files": result.files,
@@ -234,6 +271,14 @@ def _run(deck: dict, args, err: Console) -> int:
     if not args.quiet:
         console.print(summary_table(result, out_dir))
     return result.exit_code
+
+
+def peak_memory_bytes() -> int:
+    """This process's peak resident memory (interpreter and compiled code included)."""
+    import resource
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return int(peak if sys.platform == "darwin" else peak * 1024)  # bytes on macOS, KiB elsewhere
 
 
 def _report_instability(d: dict, err: Console) -> None:

@@ -13,7 +13,7 @@ from hypothesis import strategies as st  # noqa: E402
 from gsph_cli.case import build_case  # noqa: E402
 from gsph_cli.deck import DeckError, resolve  # noqa: E402
 from gsph_cli.deck.load import apply_override, parse_override  # noqa: E402
-from gsph_cli.deck.validate import _particle_estimate, parse_toml  # noqa: E402
+from gsph_cli.deck.validate import particle_estimate, parse_toml  # noqa: E402
 from tests.conftest import SMALL_SOD  # noqa: E402
 from tests.test_deck import SOLID  # noqa: E402
 
@@ -59,7 +59,7 @@ def _accepted_or_refused(deck):
     except DeckError as err:
         assert str(err)  # a message
         return
-    if sum(_particle_estimate(b, resolved["case"]["dimension"]) for b in resolved["bodies"]) > 2e5:
+    if sum(particle_estimate(b, resolved["case"]["dimension"]) for b in resolved["bodies"]) > 2e5:
         return  # valid but too big to build in a unit test
     try:
         build_case(resolved).initial_particles()
@@ -109,4 +109,4 @@ def test_random_toml_text(text):
 def test_estimate_is_finite_for_the_bases():
     for deck in BASES:
         r = resolve(copy.deepcopy(deck))
-        assert all(math.isfinite(_particle_estimate(b, r["case"]["dimension"])) for b in r["bodies"])
+        assert all(math.isfinite(particle_estimate(b, r["case"]["dimension"])) for b in r["bodies"])

@@ -2,16 +2,19 @@
 
 from pathlib import Path
 
-from gsph_cli.deck.reference import reference_table
+import pytest
+
+from tools.readme_tables import TABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 
 
-def test_key_table_matches_the_schema():
-    start = README.index("<!-- keys:start -->") + len("<!-- keys:start -->")
-    end = README.index("<!-- keys:end -->")
-    assert README[start:end].strip() == reference_table(), "regenerate the README table from `gsph keys`"
+@pytest.mark.parametrize("markers", list(TABLES), ids=lambda m: m[0])
+def test_key_tables_match_the_schemas(markers):
+    start, end = markers
+    text = README[README.index(start) + len(start):README.index(end)]
+    assert text.strip() == TABLES[markers](), "regenerate with python tools/update_readme_keys.py"
 
 
 def test_ci_runs_the_readme_test_command():

@@ -1,10 +1,8 @@
 #!/usr/bin/env python3
 """Observables of a Taylor-bar run, read from its output folder.
 
-Prints the final bar length (from the lowest to the highest particle, plus one
-spacing: the bar may have bounced off the wall), the width of the impact face (2D:
-the x-extent of the particles within two spacings of the lowest one, plus a
-spacing; 3D: their largest distance from the axis plus half a spacing, a radius),
+Prints the final bar length and the width of the impact face (3D: its radius), as
+gsph_cli/analysis/observables.py defines them,
 the peak pressure history (every step, from history.csv), the total energy drift, steps, wall time and
 particle-steps per second (from summary.json); draws the final pressure field to
 a PNG if matplotlib is installed.
@@ -22,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gsph_cli.analysis.observables import bar_length, face_width, initial_face_width
 from gsph_cli.output import read_snapshot
 
 
@@ -35,14 +34,7 @@ def observables(out_dir: Path) -> dict:
     spacing = deck["bodies"][0]["spacing"]
     up = dim - 1  # the bar axis: y in 2D, z in 3D
     x0, x = first["positions"], last["positions"]
-    bottom = x[:, up].min()  # the bar may have bounced off the wall by the end
-    near_wall = x[:, up] < bottom + 2.0 * spacing
-    if dim == 2:
-        face = float(x[near_wall, 0].max() - x[near_wall, 0].min() + spacing)
-        face0 = float(np.ptp(x0[x0[:, up] < 2.0 * spacing, 0]) + spacing)
-    else:
-        face = float(np.hypot(x[near_wall, 0], x[near_wall, 1]).max() + 0.5 * spacing)
-        face0 = float(np.hypot(x0[:, 0], x0[:, 1]).max() + 0.5 * spacing)
+    radius = 0.5 if dim == 3 else 1.0  # 3D reports the face radius
     history = out_dir / "history.csv"
     if history.exists():  # every step
         rows = np.genfromtxt(history, delimiter=",", names=True)
@@ -54,11 +46,11 @@ def observables(out_dir: Path) -> dict:
         "dimension": dim,
         "spacing": spacing,
         "time": last["time"],
-        "length": float(x[:, up].max() - bottom + spacing),
-        "length0": float(x0[:, up].max() - x0[:, up].min() + spacing),
-        "lift_off": float(bottom - 0.5 * spacing),
-        "face": face,
-        "face0": face0,
+        "length": bar_length(first, last, deck),
+        "length0": bar_length(first, first, deck),
+        "lift_off": float(x[:, up].min() - 0.5 * spacing),
+        "face": radius * face_width(first, last, deck),
+        "face0": radius * initial_face_width(first, last, deck),
         "face_kind": "width" if dim == 2 else "radius",
         "peaks": peaks,
         "summary": summary,

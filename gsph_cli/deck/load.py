@@ -1,6 +1,7 @@
 """Reading a deck file, applying command-line overrides, writing the resolved deck."""
 
 import copy
+import json
 import tomllib
 from pathlib import Path
 
@@ -25,6 +26,26 @@ def parse_override(text: str) -> tuple[list[str], object]:
     except tomllib.TOMLDecodeError:
         value = raw
     return key.split("."), value
+
+
+def toml_value(value) -> str:
+    """A value as inline TOML text, which parse_override reads back exactly."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)  # shortest text that reads back to the same float
+    if isinstance(value, str):
+        return json.dumps(value)  # JSON's escapes are valid in a TOML basic string
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
+    raise TypeError(f"not a TOML value: {value!r}")
+
+
+def format_override(key: str, value) -> str:
+    """The --set text that sets key (dotted path) to value: the inverse of parse_override."""
+    return f"{key}={toml_value(value)}"
 
 
 def apply_override(data: dict, parts: list[str], value) -> None:

@@ -4,7 +4,7 @@ from gsph_cli.deck.schema import DECK
 from gsph_cli.deck.spec import REQUIRED, Derived, NamedTables, Section, TableArray, Value, Variant
 
 _TYPES = {"str": "string", "int": "integer", "float": "number", "bool": "boolean",
-          "vector": "array of numbers", "str_list": "array of strings"}
+          "vector": "array of numbers", "str_list": "array of strings", "table": "table"}
 
 
 def _default(v: Value) -> str:
@@ -48,9 +48,9 @@ def _rows(node, path: str, rows: list) -> None:
         _rows(node.item, f"{path}.<i>", rows)
 
 
-def reference_table() -> str:
+def reference_table(schema: Section = DECK) -> str:
     rows: list = []
-    _rows(DECK, "", rows)
+    _rows(schema, "", rows)
     lines = ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
     lines += [f"| `{p}` | {t} | {u} | {d} | {doc.replace('|', chr(92) + '|')} |" for p, t, u, d, doc in rows]
     return "\n".join(lines)

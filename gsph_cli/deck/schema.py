@@ -28,14 +28,14 @@ def _folder(v):
     return None
 
 
-def _identifier(v):
+def identifier(v):
     return None if re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v) else "must be letters, digits, '_', '.' or '-'"
 
 
 CASE = Section(
     "What is simulated and for how long.",
     {
-        "name": Value("str", "Case name; names the default output folder.", check=_identifier),
+        "name": Value("str", "Case name; names the default output folder.", check=identifier),
         "dimension": Value("int", "Number of space dimensions (2 = plane strain).", choices=(1, 2, 3)),
         "t_end": Value("float", "Simulated end time.", unit="s", check=greater(0.0)),
         "dt_min_fraction": Value("float", "The run stops as unstable when the time step falls below this "
@@ -174,7 +174,7 @@ BODY = Section(
     "A body: a region filled with particles on a square lattice, and its initial state.",
     {
         "name": Value("str", "Body name (stored with each particle as its body id).",
-                      default=Derived("body<index>", lambda root, path: f"body{path[1]}"), check=_identifier),
+                      default=Derived("body<index>", lambda root, path: f"body{path[1]}"), check=identifier),
         "material": Value("str", "Name of a material of [materials]."),
         "shape": Variant("Region the particles fill, chosen by `kind`; particles sit at the centres of the "
                          "lattice cells that fall inside it.", {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER}),

@@ -20,7 +20,7 @@ class Derived:
 
 @dataclass(frozen=True)
 class Value:
-    kind: str  # "str" | "int" | "float" | "bool" | "vector" | "str_list"
+    kind: str  # "str" | "int" | "float" | "bool" | "vector" | "str_list" | "table" (free-form)
     doc: str
     default: Any = REQUIRED
     unit: str = ""

@@ -184,6 +184,10 @@ class _Resolver:
                 self.fail(path, f"must be an array of finite numbers, {got if len(got) < 80 else 'got ' + str(len(data)) + ' values'}")
                 return data
             data = [float(x) for x in data]
+        elif node.kind == "table":
+            if not isinstance(data, dict):
+                self.fail(path, f"must be a table, {got}")
+                return data
         elif node.kind == "str_list":
             if not isinstance(data, list) or not all(isinstance(x, str) for x in data):
                 self.fail(path, f"must be an array of strings, {got}")
@@ -228,7 +232,7 @@ MAX_PARTICLES = 20_000_000  # about 20 GB of state in 3D: more than this machine
 MAX_SNAPSHOTS = 100_000
 
 
-def _particle_estimate(body: dict, dim: int) -> float:
+def particle_estimate(body: dict, dim: int) -> float:
     """Roughly how many particles a body's lattice holds (volume / spacing^d)."""
     shape, dx = body["shape"], body["spacing"]
     if shape["kind"] == "box":
@@ -247,14 +251,21 @@ def _set(root: dict, path: tuple, value) -> None:
     node[path[-1]] = value
 
 
-def resolve(data: dict, source: str = "") -> dict:
-    """Validate parsed TOML against the schema; return it with every default filled."""
+def resolve_structure(schema: Section, data: dict, source: str = "") -> tuple[dict, "_Resolver"]:
+    """The structural pass of any schema (the deck's, a sweep file's): unknown keys, types,
+    ranges and choices checked, defaults filled; DeckError naming every bad key."""
     r = _Resolver()
-    resolved = r.section(DECK, data, ())
+    resolved = r.section(schema, data, ())
     if r.issues:
         raise DeckError(r.issues, source)
     for path, derived in r.derived:
         _set(resolved, path, derived.compute(resolved, path))
+    return resolved, r
+
+
+def resolve(data: dict, source: str = "") -> dict:
+    """Validate parsed TOML against the deck schema; return it with every default filled."""
+    resolved, r = resolve_structure(DECK, data, source)
     _check_consistency(resolved, r)
     if r.issues:
         raise DeckError(r.issues, source)
@@ -378,7 +389,7 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
                                     f"{MAX_SNAPSHOTS} allowed), got {show(every)}")
     total = 0.0
     for k, body in enumerate(deck["bodies"]):
-        total += _particle_estimate(body, dim)
+        total += particle_estimate(body, dim)
     if total > MAX_PARTICLES:
         r.fail(("bodies",), f"the bodies would hold about {total:.3g} particles, more than the {MAX_PARTICLES:,} "
                             f"gsph accepts in one run; raise bodies.<i>.spacing")

@@ -1,0 +1,51 @@
+"""Named observables of a run, from its first and last snapshots and its resolved deck.
+
+Each observable is a function (first, last, deck) -> float, registered in OBSERVABLES by
+the name a sweep file uses. Snapshots are read_snapshot dicts.
+
+The Taylor-bar observables take the wall as the plane through the origin normal to the
+bar axis (y in 2D, z in 3D, as in decks/taylor_bar_*.toml), and measure lengths from
+particle centres plus one spacing (a particle stands for a cell of one spacing).
+"""
+
+import numpy as np
+
+
+def _bar_axis(deck: dict) -> int:
+    return deck["case"]["dimension"] - 1
+
+
+def _spacing(deck: dict) -> float:
+    return deck["bodies"][0]["spacing"]
+
+
+def bar_length(first: dict, last: dict, deck: dict) -> float:
+    """Final length of a Taylor bar: lowest to highest particle, plus one spacing (the bar
+    may have bounced off the wall by the end, so not measured from the wall)."""
+    x = last["positions"][:, _bar_axis(deck)]
+    return float(x.max() - x.min() + _spacing(deck))
+
+
+def _face_extent(x: np.ndarray, deck: dict) -> float:
+    """Width of the particles within two spacings of the lowest one: in 2D their x-extent
+    plus a spacing; in 3D twice their largest distance from the axis, plus a spacing."""
+    up, dx = _bar_axis(deck), _spacing(deck)
+    near = x[:, up] < x[:, up].min() + 2.0 * dx
+    if deck["case"]["dimension"] == 2:
+        return float(np.ptp(x[near, 0]) + dx)
+    return float(2.0 * np.hypot(x[near, 0], x[near, 1]).max() + dx)
+
+
+def face_width(first: dict, last: dict, deck: dict) -> float:
+    """Final width (3D: diameter) of a Taylor bar's impact face."""
+    return _face_extent(last["positions"], deck)
+
+
+def initial_face_width(first: dict, last: dict, deck: dict) -> float:
+    return _face_extent(first["positions"], deck)
+
+
+OBSERVABLES = {
+    "bar_length": bar_length,
+    "face_width": face_width,
+}

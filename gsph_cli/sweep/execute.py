@@ -1,0 +1,117 @@
+"""Running the points of a sweep: each in its own `gsph run` process and folder, one
+thread each, in parallel on this machine or on a Dask cluster.
+
+A point is finished when its folder holds point.json with the same overrides and a
+completed or unstable run (instability is a result: this configuration fails here). A
+point interrupted or killed part-way is run again from the start, so that its cost is
+measured in one piece.
+"""
+
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+from gsph_cli.output.atomic import write_text_atomic
+from gsph_cli.sweep.metrics import score
+
+RESULT = "point.json"
+LOG = "run.log"
+FINAL = ("completed", "unstable")
+
+
+def task_of(sweep, point) -> dict:
+    """What a worker needs to run and score a point: plain data, so it pickles to Dask."""
+    return {
+        "name": point.name,
+        "folder": str((sweep.dir / point.name).resolve()),
+        "deck": str(sweep.base_deck),
+        "overrides": list(point.overrides),
+        "resolved_deck": point.deck,
+        "metrics": sweep.metrics,
+    }
+
+
+def finished(task: dict) -> dict | None:
+    """The stored result of a point already run with these overrides, else None."""
+    path = Path(task["folder"]) / RESULT
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return row if row.get("overrides") == task["overrides"] and row.get("status") in FINAL else None
+
+
+def command(task: dict) -> list[str]:
+    sets = [arg for text in task["overrides"] for arg in ("--set", text)]
+    return [sys.executable, "-m", "gsph_cli.cli", "run", task["deck"], *sets, "--out", task["folder"],
+            "--threads", "1", "--quiet", "--overwrite"]
+
+
+def run_point(task: dict) -> dict:
+    """Run one point (unless finished), score it, store and return its result row."""
+    done = finished(task)
+    if done is not None:
+        return {**done, "skipped": True}
+    folder = Path(task["folder"])
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / RESULT).unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    with open(folder / LOG, "w") as log:
+        proc = subprocess.run(command(task), stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    elapsed = time.perf_counter() - t0
+    row = {"name": task["name"], "overrides": task["overrides"], "exit_code": proc.returncode,
+           "process_seconds": elapsed}
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        summary = None
+    if summary is None:  # the run never started stepping: bad input or a crash
+        return {**row, "status": "failed", "message": _tail(folder / LOG)}
+    wall = summary["wall_seconds"]
+    row.update(status=summary["status"], steps=summary["steps"], particles=summary["particles"],
+               particle_steps=summary["particles"] * summary["steps"], threads=summary["threads"],
+               wall_setup=wall["setup"], wall_jit=wall["jit_compile"], wall_stepping=wall["stepping"],
+               wall_output=wall["output"], wall_total=wall["total"],
+               cost_seconds=wall["stepping"] + wall["output"],
+               peak_memory_mb=summary["peak_memory_bytes"] / 2**20)
+    if summary["status"] == "completed":
+        row["metrics"] = score(folder, task["resolved_deck"], task["metrics"])
+    if summary["status"] in FINAL:
+        write_text_atomic(folder / RESULT, json.dumps(row, indent=2) + "\n")
+    return {**row, "skipped": False}
+
+
+def _tail(path: Path, lines: int = 5) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return ""
+
+
+def run_local(tasks: list[dict], jobs: int, on_done) -> list[dict]:
+    """Run tasks on this machine, jobs at a time (each point one thread); on_done(row) as
+    each ends. Tasks should come largest first, so the long ones do not run last."""
+    rows = []
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for future in as_completed([pool.submit(run_point, t) for t in tasks]):
+            rows.append(future.result())
+            on_done(rows[-1])
+    return rows
+
+
+def run_dask(tasks: list[dict], address: str, on_done) -> list[dict]:
+    """Run tasks on the Dask distributed cluster at address (its workers need gsph
+    installed and the sweep's folders on a shared file system)."""
+    from distributed import Client, as_completed as dask_completed
+
+    rows = []
+    with Client(address, set_as_default=False) as client:
+        futures = [client.submit(run_point, t, key=f"gsph-point-{t['name']}-{hash(t['folder'])}", pure=False)
+                   for t in tasks]
+        for future in dask_completed(futures, loop=client.loop):
+            rows.append(future.result())
+            on_done(rows[-1])
+    return rows

@@ -1,0 +1,217 @@
+"""gsph sweep: sweep files, points, scoring, the report, skipping finished points, Dask."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gsph_cli.analysis.errors import riemann_l1
+from gsph_cli.analysis.observables import bar_length, face_width
+from gsph_cli.case import build_case
+from gsph_cli.cli import main
+from gsph_cli.deck import DeckError, load_deck
+from gsph_cli.runner.simulation import Simulation
+from gsph_cli.sweep import load_sweep
+from gsph_cli.sweep import report
+from gsph_cli.sweep.metrics import riemann_problem
+from tests.conftest import DECKS, SMALL_SOD
+
+SWEEP = """
+[sweep]
+name = "tiny"
+deck = "base.toml"
+dir = "{dir}"
+set = {{ "output.formats" = ["hdf5"] }}
+
+[resolution]
+refine = [0.5, 1]
+
+[axes.scheme]
+"GSPH o1" = {{ "scheme.reconstruction" = 1 }}
+"AVSPH (1,1)" = {{ scheme = {{ kind = "avsph" }} }}
+
+[metrics]
+kind = "riemann"
+window = [-0.4, 0.4]
+"""
+
+
+@pytest.fixture
+def sweep_file(tmp_path):
+    (tmp_path / "base.toml").write_text(SMALL_SOD)
+    path = tmp_path / "tiny.toml"
+    path.write_text(SWEEP.format(dir=tmp_path / "runs"))
+    return path
+
+
+def test_points_are_the_product_of_axes_and_refinements(sweep_file):
+    sweep = load_sweep(sweep_file)
+    assert [p.name for p in sweep.points] == ["gsph-o1_r0.5", "gsph-o1_r1", "avsph-1-1_r0.5", "avsph-1-1_r1"]
+    fine_avsph = sweep.points[3]
+    assert fine_avsph.deck["scheme"]["kind"] == "avsph"  # a nested table sets the keys inside it
+    assert [b["spacing"] for b in sweep.points[0].deck["bodies"]] == [0.02, 0.02]
+    assert [b["spacing"] for b in fine_avsph.deck["bodies"]] == [0.01, 0.01]
+    assert sweep.points[0].deck["output"]["formats"] == ["hdf5"]
+    # the --set texts, in the order applied: sweep.set, the axes, the resolution
+    assert fine_avsph.overrides == ('output.formats=["hdf5"]', 'scheme.kind="avsph"', "bodies.0.spacing=0.01",
+                                    "bodies.1.spacing=0.01")
+    assert sweep.error_column == "L1_rho"
+
+
+def test_an_axis_over_one_key(tmp_path):
+    (tmp_path / "base.toml").write_text(SMALL_SOD)
+    path = tmp_path / "s.toml"
+    path.write_text('[sweep]\nname = "k"\ndeck = "base.toml"\n[axes.cfl]\nkey = "scheme.cfl"\nvalues = [0.1, 0.2]\n'
+                    '[metrics]\nkind = "riemann"\n')
+    sweep = load_sweep(path)
+    assert [p.name for p in sweep.points] == ["cfl-0.1", "cfl-0.2"]
+    assert [p.deck["scheme"]["cfl"] for p in sweep.points] == [0.1, 0.2]
+    assert sweep.points[0].configuration == "0.1"
+    assert str(sweep.dir) == "out/sweeps/k"
+
+
+@pytest.mark.parametrize("edit, key, words", [
+    (('name = "tiny"', 'nmae = "tiny"'), "sweep.nmae", "did you mean 'name'"),
+    (('refine = [0.5, 1]', 'refine = [0.5, -1]'), "resolution.refine", "must be > 0"),
+    (('"GSPH o1" = { "scheme.reconstruction" = 1 }', '"GSPH o1" = { "scheme.reconstruction" = 3 }'),
+     "scheme.reconstruction", "point 'GSPH o1'"),
+    (('"GSPH o1" = { "scheme.reconstruction" = 1 }', '"GSPH o1" = { "scheme.kernal" = "m4" }'),
+     "scheme.kernal", "did you mean 'kernel'"),
+    (('"GSPH o1" = { "scheme.reconstruction" = 1 }', '"GSPH o1" = 1'), "axes.scheme.GSPH o1", "must be a table"),
+    (('kind = "riemann"', 'kind = "riemannn"'), "metrics.kind", "did you mean \"riemann\""),
+    (('deck = "base.toml"', 'deck = "nothere.toml"'), "sweep.deck", "cannot read"),
+])
+def test_bad_sweep_files_name_the_key(sweep_file, edit, key, words):
+    sweep_file.write_text(sweep_file.read_text().replace(*edit))
+    with pytest.raises(DeckError) as info:
+        load_sweep(sweep_file)
+    assert key in str(info.value) and words in str(info.value)
+
+
+def test_bad_sweep_file_exits_2_and_runs_nothing(sweep_file, capsys):
+    sweep_file.write_text(sweep_file.read_text().replace('"scheme.reconstruction" = 1', '"scheme.reconstruction" = 7'))
+    assert main(["sweep", str(sweep_file)]) == 2
+    err = capsys.readouterr().err
+    assert "scheme.reconstruction" in err and "Traceback" not in err
+    assert not (sweep_file.parent / "runs").exists()
+
+
+def test_riemann_metric_needs_a_riemann_problem(sweep_file):
+    base = sweep_file.parent / "base.toml"
+    base.write_text(SMALL_SOD.replace("gamma = 1.4", "gamma = 1.4 }\n[materials.other]\neos = { kind = \"ideal_gas\", "
+                                      "gamma = 1.67").replace('material = "gas"\nshape = { kind = "box", min = [0.0]',
+                                                              'material = "other"\nshape = { kind = "box", min = [0.0]'))
+    with pytest.raises(DeckError, match="both bodies must be one ideal gas"):
+        load_sweep(sweep_file)
+
+
+def test_riemann_problem_is_read_from_the_deck():
+    rp = riemann_problem(load_deck(DECKS / "sod.toml"))
+    assert rp == {"left": (1.0, 0.0, 1.0), "right": (0.125, 0.0, 0.1), "x0": 0.0, "gamma": 1.4}
+    rp = riemann_problem(load_deck(DECKS / "stability" / "toro2.toml"))
+    assert rp["left"] == (1.0, -2.0, 0.4) and rp["right"] == (1.0, 2.0, 0.4) and rp["x0"] == 0.5
+
+
+def test_pareto_front():
+    costs = [1.0, 2.0, 3.0, 4.0, 2.5, 0.5]
+    errors = [0.5, 0.3, 0.35, 0.1, 0.3, 0.9]
+    # 2.5 s with 0.3 is beaten by 2 s with 0.3; 3 s with 0.35 by 2 s with 0.3
+    assert report.pareto_front(costs, errors) == [5, 0, 1, 3]
+
+
+def test_power_law_fit_recovers_the_order():
+    h = np.array([0.04, 0.02, 0.01, 0.005])
+    p, c = report.power_law(h, 3.0 * h**1.7)
+    assert abs(p - 1.7) < 1e-12 and abs(c - 3.0) < 1e-10
+
+
+def test_extrapolation_to_a_target():
+    rows = [{"configuration": "a", "spacing": h, "refine": 1, "cost_seconds": 2.0 * h**-2, "L1_rho": 0.5 * h}
+            for h in (0.1, 0.05, 0.025)]
+    fits = report.convergence(rows, "L1_rho")
+    assert abs(fits["a"]["order"] - 1.0) < 1e-12 and abs(fits["a"]["cost_order"] - 2.0) < 1e-12
+    assert report.cheapest_within(rows, "L1_rho", 0.001) is None
+    guess = report.extrapolate(fits, "L1_rho", 0.001)[0]
+    assert abs(guess["spacing"] - 0.002) < 1e-12 and abs(guess["cost_seconds"] - 2.0 * 0.002**-2) < 1e-3
+
+
+def test_observable_errors_against_the_finest_run_or_a_given_value(sweep_file):
+    sweep = load_sweep(sweep_file)
+    results = {p.name: {"status": "completed", "cost_seconds": 1.0, "metrics": {"bar_length": 10.0 + p.spacing}}
+               for p in sweep.points}
+    metrics = {"kind": "observables", "names": ["bar_length"], "reference": {}, "error": "bar_length"}
+    finest = report.tabulate(type(sweep)(**{**sweep.__dict__, "metrics": metrics}), results)
+    coarse, fine = finest[0], finest[1]  # GSPH o1 at spacing 0.02 and 0.01
+    assert math.isnan(fine["bar_length_error"])
+    assert abs(coarse["bar_length_error"] - 0.01 / 10.01) < 1e-14
+    metrics["reference"] = {"bar_length": 10.0}
+    given = report.tabulate(type(sweep)(**{**sweep.__dict__, "metrics": metrics}), results)
+    assert abs(given[1]["bar_length_error"] - 0.001) < 1e-14
+
+
+def test_taylor_bar_observables_on_a_known_lattice():
+    dx = 0.5
+    xs, ys = np.meshgrid(np.arange(8) * dx + dx / 2, np.arange(20) * dx + dx / 2)
+    x = np.column_stack([xs.ravel(), ys.ravel()])
+    deck = {"case": {"dimension": 2}, "bodies": [{"spacing": dx}]}
+    snap = {"positions": x}
+    assert bar_length(snap, snap, deck) == 10.0
+    assert face_width(snap, snap, deck) == 4.0
+    mushroom = x.copy()
+    mushroom[mushroom[:, 1] < dx, 0] *= 2.0  # the bottom row spread to twice its width
+    # the two rows within two spacings of the bottom span 0.25 (second row) to 7.5 (bottom row)
+    assert face_width(snap, {"positions": mushroom}, deck) == 7.25 + 0.5
+
+
+def run_tiny(sweep_file, *extra):
+    return main(["sweep", str(sweep_file), "--jobs", "2", *extra])
+
+
+def test_sweep_runs_scores_and_reports(sweep_file, capsys):
+    assert run_tiny(sweep_file, "--target-error", "0.05") == 0
+    out = capsys.readouterr().out
+    runs = sweep_file.parent / "runs"
+    rows = list(csv.DictReader(open(runs / "sweep.csv")))
+    assert [r["point"] for r in rows] == ["gsph-o1_r0.5", "gsph-o1_r1", "avsph-1-1_r0.5", "avsph-1-1_r1"]
+    assert all(r["status"] == "completed" and float(r["cost_seconds"]) > 0 and float(r["peak_memory_mb"]) > 10
+               for r in rows)
+    assert (runs / "sweep.png").stat().st_size > 10_000
+    assert "cheapest point with L1_rho <= 0.05" in out
+    # the point's own process scored it exactly as the same deck run here scores
+    deck = load_deck(sweep_file.parent / "base.toml", ["scheme.reconstruction=1", "bodies.*.spacing=0.01"])
+    sim = Simulation(build_case(deck), None)
+    sim.run()
+    p = sim.particles
+    err = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, 0.05, (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
+    assert float(rows[1]["L1_rho"]) == err["rho"] and float(rows[1]["L1_p"]) == err["p"]
+    # a re-run runs nothing; a point whose result is gone runs again, alone
+    stamp = {r["point"]: (runs / r["point"] / "point.json").stat().st_mtime_ns for r in rows}
+    (runs / "avsph-1-1_r1" / "point.json").unlink()
+    assert run_tiny(sweep_file) == 0
+    out = capsys.readouterr().out
+    assert out.count("finished earlier") == 3 and "avsph-1-1_r1: completed" in out
+    for name, t in stamp.items():
+        if name != "avsph-1-1_r1":
+            assert (runs / name / "point.json").stat().st_mtime_ns == t
+    # a point whose overrides changed is run again
+    sweep_file.write_text(sweep_file.read_text().replace('{ kind = "avsph" }', '{ kind = "avsph", av_beta = 2.0 }'))
+    assert run_tiny(sweep_file) == 0
+    assert capsys.readouterr().out.count("finished earlier") == 2
+
+
+def test_sweep_on_a_dask_cluster_matches_the_local_run(sweep_file, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    assert run_tiny(sweep_file) == 0
+    local = list(csv.DictReader(open(tmp_path / "runs" / "sweep.csv")))
+    sweep_file.write_text(sweep_file.read_text().replace(str(tmp_path / "runs"), str(tmp_path / "dask_runs")))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        assert main(["sweep", str(sweep_file), "--dask", cluster.scheduler_address]) == 0
+    assert "on the Dask cluster at" in capsys.readouterr().out
+    remote = list(csv.DictReader(open(tmp_path / "dask_runs" / "sweep.csv")))
+    for a, b in zip(local, remote):
+        assert a["point"] == b["point"] and b["status"] == "completed"
+        assert (a["L1_rho"], a["L1_u"], a["L1_p"]) == (b["L1_rho"], b["L1_u"], b["L1_p"])
+    assert json.loads((tmp_path / "dask_runs" / "gsph-o1_r1" / "point.json").read_text())["status"] == "completed"
