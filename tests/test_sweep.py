@@ -215,3 +215,30 @@ def test_sweep_on_a_dask_cluster_matches_the_local_run(sweep_file, tmp_path, cap
         assert a["point"] == b["point"] and b["status"] == "completed"
         assert (a["L1_rho"], a["L1_u"], a["L1_p"]) == (b["L1_rho"], b["L1_u"], b["L1_p"])
     assert json.loads((tmp_path / "dask_runs" / "gsph-o1_r1" / "point.json").read_text())["status"] == "completed"
+
+
+def test_sigterm_stops_the_sweep_and_a_rerun_goes_on(sweep_file):
+    """SIGTERM to the sweep: the running point saves and stops, no further point starts, exit
+    143; the same command then runs only what is left."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "gsph_cli.cli", "sweep", str(sweep_file), "--jobs", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    for line in proc.stdout:
+        if "[1/4]" in line:
+            break
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    runs = sweep_file.parent / "runs"
+    done = len(list(runs.glob("*/point.json")))
+    # the first point finished; the second was cut off (or had just finished); none other started
+    assert 1 <= done <= 2 and len([p for p in runs.iterdir() if p.is_dir()]) == 2
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr
+    assert rerun.stdout.count("finished earlier") == done
+    assert len(list(runs.glob("*/point.json"))) == 4

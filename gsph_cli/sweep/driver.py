@@ -1,15 +1,16 @@
 """`gsph sweep`: run a sweep's points, then report. Orchestration only."""
 
 import os
+import signal
 
 from rich.console import Console
 from rich.table import Table
 
 from gsph_cli.output import OutputError, check_writable
 from gsph_cli.sweep import report
-from gsph_cli.sweep.execute import run_dask, run_local, task_of
+from gsph_cli.sweep.execute import run_dask, run_local, signal_running, task_of
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130  # 143 after SIGTERM
 
 
 def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, list_only: bool,
@@ -39,11 +40,22 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
         shown = ", ".join(f"{k} {v:.4g}" for k, v in metric.items())
         console.print(f"  [{len(done)}/{len(tasks)}] {row['name']}: {state}" + (f"; {shown}" if shown else ""))
 
+    stop = {}
+
+    def interrupted(signum, frame):
+        stop["signal"] = signum
+        signal_running(signum)  # each running point saves its state and exits
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, interrupted) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         rows = run_dask(tasks, dask, on_done) if dask else run_local(tasks, jobs, on_done)
     except KeyboardInterrupt:
         err.print("sweep interrupted: finished points are kept; run the same command again to go on")
-        return EXIT_INTERRUPTED
+        return 128 + stop.get("signal", signal.SIGINT)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     results = {r["name"]: r for r in rows}
     table_rows = report.tabulate(sweep, results)
     csv_path, png_path = sweep.dir / "sweep.csv", sweep.dir / "sweep.png"

@@ -10,6 +10,7 @@ measured in one piece.
 import json
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -60,9 +61,9 @@ def run_point(task: dict) -> dict:
     (folder / RESULT).unlink(missing_ok=True)
     t0 = time.perf_counter()
     with open(folder / LOG, "w") as log:
-        proc = subprocess.run(command(task), stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        returncode = _run_process(command(task), log)
     elapsed = time.perf_counter() - t0
-    row = {"name": task["name"], "overrides": task["overrides"], "exit_code": proc.returncode,
+    row = {"name": task["name"], "overrides": task["overrides"], "exit_code": returncode,
            "process_seconds": elapsed}
     try:
         summary = json.loads((folder / "summary.json").read_text())
@@ -84,6 +85,29 @@ def run_point(task: dict) -> dict:
     return {**row, "skipped": False}
 
 
+# The point processes running in this process, so that a signal to the sweep reaches them:
+# each then saves its state and exits (130/143) instead of running on as an orphan.
+_RUNNING: set = set()
+_RUNNING_LOCK = threading.Lock()
+
+
+def _run_process(cmd: list[str], log) -> int:
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    with _RUNNING_LOCK:
+        _RUNNING.add(proc)
+    try:
+        return proc.wait()
+    finally:
+        with _RUNNING_LOCK:
+            _RUNNING.discard(proc)
+
+
+def signal_running(signum: int) -> None:
+    with _RUNNING_LOCK:
+        for proc in _RUNNING:
+            proc.send_signal(signum)
+
+
 def _tail(path: Path, lines: int = 5) -> str:
     try:
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
@@ -95,10 +119,13 @@ def run_local(tasks: list[dict], jobs: int, on_done) -> list[dict]:
     """Run tasks on this machine, jobs at a time (each point one thread); on_done(row) as
     each ends. Tasks should come largest first, so the long ones do not run last."""
     rows = []
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+    pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+    try:
         for future in as_completed([pool.submit(run_point, t) for t in tasks]):
             rows.append(future.result())
             on_done(rows[-1])
+    finally:  # on an interruption: start no more points, let the running ones save and stop
+        pool.shutdown(wait=True, cancel_futures=True)
     return rows
 
 

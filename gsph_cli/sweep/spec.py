@@ -186,9 +186,9 @@ def load_sweep(path: Path) -> Sweep:
     issues: list[DeckIssue] = []
     metrics = spec["metrics"]
     if metrics["kind"] == "observables":
-        for key in ("error", *metrics["reference"]):
+        for where, key in [("metrics.error", metrics["error"])] + [(f"metrics.reference.{k}", k)
+                                                                    for k in metrics["reference"]]:
             if key not in metrics["names"]:
-                where = "metrics.error" if key == metrics["error"] else f"metrics.reference.{key}"
                 issues.append(DeckIssue(where, f"must be one of metrics.names ({', '.join(metrics['names'])}), "
                                                f"got {show(key)}"))
         for key, value in metrics["reference"].items():
