@@ -48,7 +48,7 @@ def finished(task: dict) -> dict | None:
 def command(task: dict) -> list[str]:
     sets = [arg for text in task["overrides"] for arg in ("--set", text)]
     return [sys.executable, "-m", "gsph_cli.cli", "run", task["deck"], *sets, "--out", task["folder"],
-            "--threads", "1", "--quiet", "--overwrite"]
+            "--threads", "1", "--overwrite"]  # run.log gets its progress lines and summary
 
 
 def run_point(task: dict) -> dict:
