@@ -3,7 +3,7 @@
 
     python tools/compare.py taylor [--run]   # section 7.2: pressure; length, face width
     python tools/compare.py impact [--run]   # section 7.3: xx deviatoric stress; fragments
-    python tools/compare.py shear  [--run]   # section 7.4: pressure; centre-line spread
+    python tools/compare.py shear  [--run]   # section 7.4: pressure; shear-layer thickness, viscosity
 
 --run runs the family's decks first (into their output folders, replacing earlier runs);
 without it the outputs already there are read. Prints one table of observables and
@@ -24,6 +24,7 @@ from gsph_cli.output import read_snapshot
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 from tools.fragments import fragments  # noqa: E402
+from tools.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness  # noqa: E402
 from tools.taylor_bar import observables as taylor_observables  # noqa: E402
 
 FAMILIES = {
@@ -43,9 +44,9 @@ def field_of(snap: dict, name: str) -> np.ndarray:
     return f[:, 0, 0] if f.ndim == 3 else f
 
 
-def centre_line_spread(folder: Path) -> tuple[float, np.ndarray, np.ndarray]:
-    """Unwrapped x displacement of the centre-line particles (bodies named centre_line*)
-    relative to the mean motion of their half: max - min over the upper half's line."""
+def centre_line_displacement(folder: Path) -> tuple[float, np.ndarray, np.ndarray]:
+    """(t, y0, X) at the last snapshot: the unwrapped x displacement X of each centre-line
+    particle (bodies named centre_line*) against its initial height y0."""
     snaps = [read_snapshot(p) for p in sorted(folder.glob("snap_*.h5"))]
     deck = tomllib.loads(snaps[-1]["attrs"]["deck"])
     names = [b["name"] for b in deck["bodies"]]
@@ -53,21 +54,29 @@ def centre_line_spread(folder: Path) -> tuple[float, np.ndarray, np.ndarray]:
     first = snaps[0]
     line = np.isin(first["fields"]["body_id"], [k for k, n in enumerate(names) if n.startswith("centre_line")])
     ids = first["fields"]["particle_id"][line]
-    x_prev = {i: x for i, x in zip(ids, first["positions"][line, 0])}
-    shift = dict.fromkeys(ids, 0.0)
+    x0, y0 = first["positions"][line, 0], first["positions"][line, 1]
+    x_prev, shift = x0.copy(), np.zeros_like(x0)
     for snap in snaps[1:]:  # unwrap by continuity: a snapshot interval moves less than half a period
-        pid = snap["fields"]["particle_id"]
-        pos = dict(zip(pid, snap["positions"][:, 0]))
-        for i in ids:
-            jump = pos[i] - x_prev[i]
-            shift[i] -= period * np.round(jump / period)
-            x_prev[i] = pos[i]
-    last = snaps[-1]
-    pos = dict(zip(last["fields"]["particle_id"], last["positions"]))
-    x = np.array([pos[i][0] + shift[i] for i in ids])
-    y = np.array([pos[i][1] for i in ids])
-    upper = y > 0
-    return float(np.ptp(x[upper] - x[upper].mean())), x, y
+        order = np.argsort(snap["fields"]["particle_id"])
+        k = order[np.searchsorted(snap["fields"]["particle_id"], ids, sorter=order)]
+        x = snap["positions"][k, 0]
+        shift -= period * np.round((x - x_prev) / period)
+        x_prev = x
+    return snaps[-1]["time"], y0, x_prev + shift - x0
+
+
+def shear_viscosity(folder: Path, deck: dict) -> dict:
+    """Displacement thickness and fitted Rayleigh viscosity of the centre line: the jump U and
+    the strip's stress-free half-width L come from the deck's bodies."""
+    t, y0, x = centre_line_displacement(folder)
+    vx = [b.get("velocity", [0.0])[0] for b in deck["bodies"]]
+    boxes = [b["shape"] for b in deck["bodies"] if b["shape"]["kind"] == "box"]
+    half_width = 0.5 * (max(b["max"][1] for b in boxes) - min(b["min"][1] for b in boxes))
+    u_jump = max(vx) - min(vx)
+    delta = displacement_thickness(y0, x, u_jump, t)
+    nu, rms = fit_viscosity(y0, x, u_jump, t, half_width)
+    return {"delta* [mm]": f"{delta * 1e3:.3f}", "nu(delta*) [m2/s]": f"{nu_from_thickness(delta, t):.4f}",
+            "nu fit [m2/s]": f"{nu:.4f}", "fit rms [mm]": f"{rms * 1e3:.3f}"}
 
 
 def main() -> None:
@@ -101,8 +110,7 @@ def main() -> None:
                 row[f"{body['name']} fragments"] = f"{len(sizes)} (largest {sizes[0]}/{mine.sum()})"
             row["debris extent [mm]"] = str(np.round(np.ptp(snap["positions"][:, :d], axis=0) * 1e3, 1).tolist())
         else:
-            spread, _, _ = centre_line_spread(folder)
-            row["centre-line spread [mm]"] = f"{spread * 1e3:.2f}"
+            row |= shear_viscosity(folder, tomllib.loads(snap["attrs"]["deck"]))
         rows.append(row)
         panels.append((name, snap["positions"], field_of(snap, field) * scale))
     keys = list(dict.fromkeys(k for r in rows for k in r))
