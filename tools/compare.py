@@ -2,7 +2,7 @@
 """The paper's comparisons side by side: GSPH against AVSPH (a, b) = (1, 1) and (2, 2).
 
     python tools/compare.py taylor [--run]   # section 7.2: pressure; length, face width
-    python tools/compare.py impact [--run]   # section 7.3: xx deviatoric stress; fragments
+    python tools/compare.py impact [--run]   # section 7.3: xx deviatoric stress; fragments, clumping
     python tools/compare.py shear  [--run]   # section 7.4: pressure; shear-layer thickness, viscosity
 
 --run runs the family's decks first (into their output folders, replacing earlier runs);
@@ -23,7 +23,7 @@ from gsph_cli.output import read_snapshot
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-from tools.fragments import fragments  # noqa: E402
+from tools.fragments import bodies_at_end, fragment_sizes, non_affinity  # noqa: E402
 from tools.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness  # noqa: E402
 from tools.taylor_bar import observables as taylor_observables  # noqa: E402
 
@@ -79,6 +79,22 @@ def shear_viscosity(folder: Path, deck: dict) -> dict:
             "nu fit [m2/s]": f"{nu:.4f}", "fit rms [mm]": f"{rms * 1e3:.3f}"}
 
 
+LINKS = (1.2, 1.5, 2.0)  # fragment link distances, in initial spacings: the count's sensitivity
+
+
+def impact_observables(folder: Path) -> dict:
+    """Per body: fragments (largest) at each link distance, and the non-affinity D2min
+    (median; share of particles above 0.5 spacing^2), which sees tensile clumping."""
+    row = {}
+    for name, spacing, x0, x1 in bodies_at_end(folder)[2]:
+        sizes = [fragment_sizes(x1, link * spacing) for link in LINKS]
+        row[f"{name} fragments (largest) at {'/'.join(map(str, LINKS))}"] = " / ".join(
+            f"{len(z)} ({z[0]})" for z in sizes) + f" of {len(x1)}"
+        d2 = non_affinity(x0, x1, spacing)
+        row[f"{name} D2min median, >0.5"] = f"{np.median(d2):.3f}, {np.mean(d2 > 0.5):.0%}"
+    return row
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("family", choices=FAMILIES)
@@ -101,13 +117,8 @@ def main() -> None:
             obs = taylor_observables(folder)
             row |= {"length [mm]": f"{obs['length'] * 1e3:.2f}", "face width [mm]": f"{obs['face'] * 1e3:.2f}"}
         elif args.family == "impact":
-            deck = tomllib.loads(snap["attrs"]["deck"])
-            d = deck["case"]["dimension"]
-            for b, body in enumerate(deck["bodies"]):
-                mine = snap["fields"]["body_id"] == b
-                labels = fragments(snap["positions"][mine, :d], 1.5 * body["spacing"])
-                sizes = np.sort(np.bincount(np.unique(labels, return_inverse=True)[1]))[::-1]
-                row[f"{body['name']} fragments"] = f"{len(sizes)} (largest {sizes[0]}/{mine.sum()})"
+            row |= impact_observables(folder)
+            d = tomllib.loads(snap["attrs"]["deck"])["case"]["dimension"]
             row["debris extent [mm]"] = str(np.round(np.ptp(snap["positions"][:, :d], axis=0) * 1e3, 1).tolist())
         else:
             row |= shear_viscosity(folder, tomllib.loads(snap["attrs"]["deck"]))

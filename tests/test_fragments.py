@@ -1,0 +1,44 @@
+"""The impact test's observables: fragments split at the right link distance, and the
+non-affinity D2min is blind to smooth deformation but sees clumping."""
+
+import numpy as np
+import pytest
+
+from tools.fragments import close_pairs, fragment_sizes, non_affinity
+
+
+def lattice(nx, ny, spacing=1.0, origin=(0.0, 0.0)):
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    return np.c_[i.ravel(), j.ravel()] * spacing + origin
+
+
+def test_close_pairs_are_exactly_the_brute_force_pairs():
+    x = np.random.default_rng(0).random((800, 2)) * 5.0
+    i, j = close_pairs(x, 0.3)
+    d = np.sqrt(np.sum((x[:, None] - x[None]) ** 2, axis=-1))
+    bi, bj = np.nonzero(np.triu(d < 0.3, 1))
+    assert sorted(zip(i, j)) == sorted(zip(bi, bj))
+
+
+@pytest.mark.parametrize("link, sizes", [(0.9, [1] * 50), (1.2, [25, 25]), (1.5, [25, 25]), (2.0, [50])])
+def test_two_lattice_blocks_split_only_below_their_gap(link, sizes):
+    gap = 1.8  # between the blocks' facing rows; the blocks' own spacing is 1
+    x = np.r_[lattice(5, 5), lattice(5, 5, origin=(4.0 + gap, 0.0))]
+    assert fragment_sizes(x, link).tolist() == sizes
+
+
+def test_affine_motion_has_no_non_affinity():
+    x0 = lattice(12, 12, spacing=0.1)
+    c, s = np.cos(0.7), np.sin(0.7)
+    f = np.array([[c, -s], [s, c]]) @ np.array([[1.5, 0.4], [0.0, 0.66]])  # flattened, sheared, turned
+    assert np.abs(non_affinity(x0, x0 @ f.T + 3.0, 0.1)).max() < 1e-20
+
+
+def test_paired_columns_have_the_exact_non_affinity():
+    # Columns move alternately by +-delta: an interior particle's 6 neighbours in the next
+    # columns are off by 2 delta and no linear map absorbs an even pattern, so D2min = 3 delta^2.
+    x0 = lattice(10, 10)
+    delta = 0.2
+    x1 = x0 + np.c_[delta * (-1.0) ** x0[:, 0], np.zeros(len(x0))]
+    interior = (x0.min(axis=1) > 0) & (x0.max(axis=1) < 9)
+    assert non_affinity(x0, x1, 1.0)[interior] == pytest.approx(3 * delta ** 2, rel=1e-12)
