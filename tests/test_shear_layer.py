@@ -1,10 +1,15 @@
-"""The shear test's viscosity measures recover a known nu from an exact Rayleigh layer."""
+"""The shear test's viscosity measures recover a known nu from an exact Rayleigh layer, and
+measure GSPH's numerical viscosity at first and second order on a small strip."""
 
 import math
 
 import numpy as np
 import pytest
 
+from gsph_cli.case import build_case
+from gsph_cli.deck import resolve
+from gsph_cli.deck.validate import parse_toml
+from gsph_cli.runner.simulation import Simulation
 from tools.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness, rayleigh_displacement
 
 U, T, DY = 254.0, 100e-6, 0.1e-3  # the shear deck's jump, end time and spacing
@@ -50,3 +55,67 @@ def test_fit_recovers_nu_through_noise_and_the_surfaces(nu):
 def test_ignoring_the_surfaces_biases_a_thick_layer():
     x = rayleigh_displacement(Y, U, T, 0.2, half_width=5e-3)
     assert fit_viscosity(Y, x, U, T)[0] > 1.1 * 0.2
+
+
+def shear_strip(kind, order=1):
+    """A small shear deck: the section 7.4 strip cut to 3 mm x 4 mm, 10 us."""
+    scheme = f'kind = "gsph"\nreconstruction = {order}' if kind == "gsph" else 'kind = "avsph"'
+    bodies = "".join(f"""
+[[bodies]]
+name = "{name}"
+material = "iron"
+shape = {{ kind = "box", min = [{x0}, {y0}], max = [{x1}, {y1}] }}
+spacing = 0.1e-3
+velocity = [{u}, 0.0]
+carve = {"true" if name.startswith("line") else "false"}
+""" for name, x0, x1, y0, y1, u in (("upper", -1.5e-3, 1.5e-3, 0.0, 2e-3, 254.0), ("lower", -1.5e-3, 1.5e-3, -2e-3, 0.0, 0.0),
+                                    ("line_upper", 0.0, 0.1e-3, 0.0, 2e-3, 254.0), ("line_lower", 0.0, 0.1e-3, -2e-3, 0.0, 0.0)))
+    return resolve(parse_toml(f"""
+[case]
+name = "shear_small"
+dimension = 2
+t_end = 10e-6
+[scheme]
+{scheme}
+kernel = "m4"
+[materials.iron]
+density = 7850.0
+eos = {{ kind = "mie_gruneisen", c0 = 3630.0, s = 1.8, gamma0 = 1.81 }}
+{bodies}
+[[periodic]]
+axis = 0
+min = -1.5e-3
+max = 1.5e-3
+"""))
+
+
+def simulated_viscosity(deck):
+    sim = Simulation(build_case(deck), None)
+    p = sim.particles
+    line = p.body >= 2
+    start = dict(zip(p.pid[line], p.x[line]))
+    sim.run()
+    line = p.body >= 2
+    x0 = np.array([start[i] for i in p.pid[line]])
+    period = 3e-3  # 0 <= X <= U t = 2.54 mm < period: the wrapped displacement is unambiguous
+    x = (p.x[line, 0] - x0[:, 0] + 0.1 * period) % period - 0.1 * period
+    return fit_viscosity(x0[:, 1], x, U, 10e-6, half_width=2e-3)
+
+
+C0, H = 3630.0, 1.2 * 0.1e-3
+
+
+def test_second_order_cuts_the_godunov_shear_viscosity_fourfold():
+    # Continuum estimates for the M4 kernel with the acoustic Riemann solver: first order
+    # nu = (3/16) c <r> = (15/112) c h; second order leaves each pair the jump slope * c dt
+    # of its MUSCL states instead of slope * r, about a quarter of that at CFL 0.3.
+    nu1, _ = simulated_viscosity(shear_strip("gsph", 1))
+    nu2, _ = simulated_viscosity(shear_strip("gsph", 2))
+    assert nu1 == pytest.approx(15 / 112 * C0 * H, rel=0.15)
+    assert 0.15 < nu2 / nu1 < 0.35
+
+
+def test_monaghan_viscosity_acts_on_approaching_pairs_only():
+    # alpha c h / 8 if it acted on every pair (Monaghan 2005, 2D); on the approaching half of a shear flow, half that.
+    nu, _ = simulated_viscosity(shear_strip("avsph"))
+    assert nu == pytest.approx(C0 * H / 16, rel=0.2)
