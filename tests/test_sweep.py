@@ -130,11 +130,17 @@ def test_power_law_fit_recovers_the_order():
 def test_extrapolation_to_a_target():
     rows = [{"configuration": "a", "spacing": h, "refine": 1, "cost_seconds": 2.0 * h**-2, "L1_rho": 0.5 * h}
             for h in (0.1, 0.05, 0.025)]
+    # b levels off: order 1 down to 0.05, then order 0.5 to its finest point
+    rows += [{"configuration": "b", "spacing": h, "refine": 1, "cost_seconds": 1.0, "L1_rho": e}
+             for h, e in ((0.1, 0.04), (0.05, 0.02), (0.025, 0.02 / 2**0.5))]
     fits = report.convergence(rows, "L1_rho")
     assert abs(fits["a"]["order"] - 1.0) < 1e-12 and abs(fits["a"]["cost_order"] - 2.0) < 1e-12
+    assert abs(fits["b"]["local_order"] - 0.5) < 1e-12 and fits["b"]["order"] > 0.7
     assert report.cheapest_within(rows, "L1_rho", 0.001) is None
-    guess = report.extrapolate(fits, "L1_rho", 0.001)[0]
-    assert abs(guess["spacing"] - 0.002) < 1e-12 and abs(guess["cost_seconds"] - 2.0 * 0.002**-2) < 1e-3
+    guess = {g["configuration"]: g for g in report.extrapolate(fits, "L1_rho", 0.001)}
+    assert abs(guess["a"]["spacing"] - 0.002) < 1e-12 and abs(guess["a"]["cost_seconds"] - 2.0 * 0.002**-2) < 1e-3
+    # from 0.0141 at 0.025 at order 0.5 down to 0.001
+    assert abs(guess["b"]["spacing"] - 0.025 * (0.001 / (0.02 / 2**0.5))**2) < 1e-15
 
 
 def test_observable_errors_against_the_finest_run_or_a_given_value(sweep_file):

@@ -72,11 +72,11 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
 
 
 def _orders_table(fits: dict, column: str) -> Table:
-    t = Table(title=f"convergence: {column} ~ spacing^p, cost ~ spacing^-q")
-    for col in ("configuration", "p", "q", "points"):
+    t = Table(title=f"convergence: {column} ~ spacing^p (all points; local: the two finest), cost ~ spacing^-q")
+    for col in ("configuration", "p", "local p", "q", "points"):
         t.add_column(col, justify="left" if col == "configuration" else "right")
     for config, f in fits.items():
-        t.add_row(config, f"{f['order']:.2f}", f"{f['cost_order']:.2f}", str(f["points"]))
+        t.add_row(config, f"{f['order']:.2f}", f"{f['local_order']:.2f}", f"{f['cost_order']:.2f}", str(f["points"]))
     return t
 
 
@@ -91,8 +91,9 @@ def _print_target(rows, fits, column: str, target: float, console: Console) -> N
     guesses = report.extrapolate(fits, column, target)
     if guesses:
         g = guesses[0]
-        console.print(f"  by the fitted orders, the cheapest would be {g['configuration']} at spacing "
-                      f"{g['spacing']:.3g}, costing about {g['cost_seconds']:.3g} s (an extrapolation)")
+        console.print(f"  extrapolating each configuration's local order, the cheapest would be "
+                      f"{g['configuration']} at spacing {g['spacing']:.3g} (order {g['order']:.2f}), costing about "
+                      f"{g['cost_seconds']:.3g} s: an estimate, not a measurement")
 
 
 def _exit_code(rows: list[dict], err: Console) -> int:

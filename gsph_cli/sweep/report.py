@@ -81,18 +81,20 @@ def power_law(x, y) -> tuple[float, float]:
 
 
 def convergence(rows: list[dict], column: str) -> dict:
-    """Per configuration: the fitted order of error in spacing (error ~ spacing^p) and of
-    cost in spacing (cost ~ spacing^-q), over its usable points."""
+    """Per configuration: the fitted order of error in spacing over all its usable points
+    (error ~ c spacing^p), the local order of its two finest points, and the order of cost
+    in spacing (cost ~ k spacing^-q)."""
     fits = {}
     for config in dict.fromkeys(r["configuration"] for r in rows):
-        mine = [r for r in usable(rows, column) if r["configuration"] == config]
+        mine = sorted((r for r in usable(rows, column) if r["configuration"] == config), key=lambda r: r["spacing"])
         if len({r["spacing"] for r in mine}) < 2:
             continue
         h = [r["spacing"] for r in mine]
         p, c = power_law(h, [r[column] for r in mine])
+        local, _ = power_law(h[:2], [r[column] for r in mine[:2]])
         q, k = power_law(h, [r["cost_seconds"] for r in mine])
-        fits[config] = {"order": p, "c": c, "cost_order": -q, "cost_c": k, "points": len(mine),
-                        "finest": min(mine, key=lambda r: r["spacing"])}
+        fits[config] = {"order": p, "c": c, "local_order": local, "cost_order": -q, "cost_c": k,
+                        "points": len(mine), "finest": mine[0]}
     return fits
 
 
@@ -102,15 +104,18 @@ def cheapest_within(rows: list[dict], column: str, target: float) -> dict | None
 
 
 def extrapolate(fits: dict, column: str, target: float) -> list[dict]:
-    """For configurations none of whose points reach target: the spacing their fitted order
-    says would, and its cost by the fitted cost law, cheapest first."""
+    """For each configuration still above target at its finest point: the spacing at which
+    the local order (of its two finest points) would reach target, and the cost of that
+    spacing by the fitted cost law; cheapest first. An error curve that levels off has a
+    small local order, and its extrapolation is rightly expensive."""
     out = []
     for config, f in fits.items():
-        if f["order"] <= 0:
+        finest = f["finest"]
+        if f["local_order"] <= 0 or finest[column] <= target:
             continue
-        h = (target / f["c"]) ** (1.0 / f["order"])
-        if h < f["finest"]["spacing"]:
-            out.append({"configuration": config, "spacing": h, "cost_seconds": f["cost_c"] * h ** -f["cost_order"]})
+        h = finest["spacing"] * (target / finest[column]) ** (1.0 / f["local_order"])
+        out.append({"configuration": config, "spacing": h, "order": f["local_order"],
+                    "cost_seconds": f["cost_c"] * h ** -f["cost_order"]})
     return sorted(out, key=lambda e: e["cost_seconds"])
 
 
