@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists
+from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists,
+                                      mirror_entry)
 from gsph_cli.core.stepper import GodunovStepper
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4, kernel_dwdr
@@ -78,6 +79,24 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
                                            atol=1e-14)
     start, index = build_neighbour_lists(x, h, 2.0)
     assert start[-1] == near.sum() and len(index) == near.sum()
+
+
+def test_every_entry_has_its_mirror():
+    """The lists are symmetric, and mirror_entry finds the other end of every pair (the
+    Riemann problem of a pair is solved once and written at both entries)."""
+    rng = np.random.default_rng(7)
+    n = 300
+    x = rng.random((n, 2))
+    h = 0.02 + 0.06 * rng.random(n)
+    search = NeighbourSearch(2, 2.0, M4)
+    for build in range(2):  # slots sized exactly, then lists that overflow
+        first, count, nbr, geo = search.build(x + 1e-3 * build, h, n)
+        for i in range(n):
+            for k in range(first[i], first[i] + count[i]):
+                km = mirror_entry(nbr[k], i, first, count, nbr)
+                assert km >= 0 and nbr[km] == i
+                assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
+                assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
 
 
 def test_reorder_keeps_every_particle_whole():

@@ -1,19 +1,16 @@
 """The GSPH hydrodynamic stage: SPH gradients (eq 21) and the Godunov rates (eq 20).
 
-Every loop gathers per particle over its full neighbour list, in parallel, and reads
+Every loop runs per particle over its full neighbour list, in parallel, and reads
 the pair geometry (dW/dr, r, n_ij) the neighbour search stored for each entry. A
-pair's Riemann problem is always posed in the same orientation (the lower index
-holds the right state, the normal points from the higher index to the lower), so
-both particles of a pair see bitwise the same P* and v*: the pair forces are
-exactly antisymmetric and momentum is conserved to round-off.
+pair's Riemann problem is solved once, by its lower index (which holds the right
+state; the normal points from the higher index to the lower), and both of its
+entries read that solution: the pair forces are exactly antisymmetric and momentum
+is conserved to round-off.
 """
 
-import math
-
-import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, mirror_entry
 from gsph_cli.physics.reconstruction import muscl_left_state, muscl_right_state, van_leer_slope
 from gsph_cli.physics.eos import IDEAL_GAS, eos_shock_parameters
 from gsph_cli.physics.riemann import exact_ideal_gas
@@ -86,14 +83,49 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 
 @njit(cache=True, parallel=True)
-def godunov_rates(n, v, rho, p, c, m, mat, mat_eos, mat_par, first, count, nbr, geo, order, solver, dt,
-                  grad_rho, grad_p, grad_v, drho_dt, acc, de_dt):
+def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, count, nbr, geo, order, solver, dt,
+                 grad_rho, grad_p, grad_v, star):
+    """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j: right
+    state i, left state j, along n_ij; stored at the pair's entry in both lists (star[k] =
+    [P*, u*]). Race-free: an entry of j's list is written only by the pair's lower end, once."""
+    d = v.shape[1]
+    for i in prange(n):
+        for k in range(first[i], first[i] + count[i]):
+            j = nbr[k]
+            if j < i:
+                continue
+            r = geo[k, GEO_R]
+            n0 = geo[k, GEO_N]
+            n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
+            n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
+            u_r = project(v, i, n0, n1, n2, d)
+            u_l = project(v, j, n0, n1, n2, d)
+            rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
+            if order == 2:
+                rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
+                if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
+                               rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
+                    rho_r, p_r, ur, rho_l, p_l, ul = rec
+            ka, kb = mat[i], mat[j]
+            p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                                           mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+            star[k, 0] = p_star
+            star[k, 1] = u_star
+            if j < n:  # a ghost has no list
+                km = mirror_entry(j, i, first, count, nbr)
+                star[km, 0] = p_star
+                star[km, 1] = u_star
+
+
+@njit(cache=True, parallel=True)
+def godunov_rates(n, v, rho, m, first, count, nbr, geo, star, drho_dt, acc, de_dt):
     """The GSPH Euler equations with Riemann fluxes, eq (20).
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
     dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
-    with V_j = m_j / rho_j, v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr."""
+    with V_j = m_j / rho_j, v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr; P* and u*
+    from pair_riemann, posed along n_ab of the lower index a: v*_ij = u* if i < j, else -u*."""
     d = v.shape[1]
     for i in prange(n):
         sum_rho = 0.0
@@ -101,37 +133,19 @@ def godunov_rates(n, v, rho, p, c, m, mat, mat_eos, mat_par, first, count, nbr, 
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
-        ii = np.int64(i)
         for k in range(first[i], first[i] + count[i]):
-            j = np.int64(nbr[k])
-            # Canonical orientation: right state = lower index ia, left = higher index ib,
-            # n_ab = (x_ia - x_ib) / r = sgn * n_ij exactly.
-            ia = min(ii, j)
-            ib = max(ii, j)
-            sgn = 1.0 if ii < j else -1.0
-            r = geo[k, GEO_R]
-            n0 = sgn * geo[k, GEO_N]
-            n1 = sgn * geo[k, GEO_N + 1] if d > 1 else 0.0
-            n2 = sgn * geo[k, GEO_N + 2] if d > 2 else 0.0
-            u_r = project(v, ia, n0, n1, n2, d)
-            u_l = project(v, ib, n0, n1, n2, d)
-            rho_r, p_r, ur, rho_l, p_l, ul = rho[ia], p[ia], u_r, rho[ib], p[ib], u_l
-            if order == 2:
-                rec = _muscl_pair(ia, ib, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
-                if _admissible(rec, rho[ia], p[ia], mat_eos[mat[ia]] == IDEAL_GAS,
-                               rho[ib], p[ib], mat_eos[mat[ib]] == IDEAL_GAS):
-                    rho_r, p_r, ur, rho_l, p_l, ul = rec
-            ka, kb = mat[ia], mat[ib]
-            p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[ib],
-                                           mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[ia])
-            # Back to particle i's frame: n_ij = sgn * n_ab, v*_ij = sgn * u*.
-            v_star = sgn * u_star
-            v_ir = sgn * (u_r if ii == ia else u_l)
+            j = nbr[k]
+            n0 = geo[k, GEO_N]
+            n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
+            n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
+            p_star = star[k, 0]
+            v_star = star[k, 1] if i < j else -star[k, 1]
+            v_ir = project(v, i, n0, n1, n2, d)
             dwdr = geo[k, GEO_DWDR]
             vol = m[j] / rho[j]
             sum_rho += vol * (v_ir - v_star) * dwdr
             sum_e += vol * p_star * (v_ir - v_star) * dwdr
-            f = -2.0 / rho[i] * vol * p_star * dwdr * sgn
+            f = -2.0 / rho[i] * vol * p_star * dwdr
             a0 += f * n0
             a1 += f * n1
             a2 += f * n2

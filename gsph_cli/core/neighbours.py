@@ -257,6 +257,16 @@ def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
                 geo[k, GEO_N + a] = (x[i, a] - x[j, a]) / r
 
 
+@njit(cache=True, inline="always")
+def mirror_entry(j, i, first, count, nbr):
+    """The entry of i in j's list: the pair's other end (the lists are symmetric: j lists i
+    whenever i lists j)."""
+    for k in range(first[j], first[j] + count[j]):
+        if nbr[k] == i:
+            return k
+    return -1
+
+
 def _grown(a: np.ndarray, rows: int) -> np.ndarray:
     """`a` if it has `rows` rows, else a larger uninitialised array (a quarter of headroom)."""
     if a.shape[0] >= rows:

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from gsph_cli.core.ghosts import Boundaries
-from gsph_cli.core.hydro import godunov_rates, sph_gradients
+from gsph_cli.core.hydro import godunov_rates, pair_riemann, sph_gradients
 from gsph_cli.core.deviatoric import (deviatoric_acceleration, deviatoric_work, stress_corrector, stress_predictor,
                                      volumes)
 from gsph_cli.core.integrate import (cfl_time_step, end_of_step_update, hydrodynamic_update, predicted_positions,
@@ -82,6 +82,7 @@ class GodunovStepper:
         self.de_dt = np.zeros(n)
         self.dh_dt = np.zeros(n)
         self.v_old = np.zeros((n, d))
+        self.star = np.zeros((0, 2))  # P*, u* per neighbour entry, sized with the lists
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
         self.rows = n if self.boundaries is None else n + n // 8 + 64
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in _EXTENDED}
@@ -193,8 +194,11 @@ class GodunovStepper:
             t0 = self.times.add("gradients", t0)
         else:
             grads = self._no_gradients
-        godunov_rates(n, v, rho, pres, c, mass, mat, mt.eos, mt.par, first, count, nbr, geo, s.order, s.riemann, dt,
-                      *grads, self.drho_dt, self.acc, self.de_dt)
+        if self.star.shape[0] < nbr.shape[0]:
+            self.star = np.empty((nbr.shape[0], 2))
+        pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, count, nbr, geo, s.order, s.riemann, dt,
+                     *grads, self.star)
+        godunov_rates(n, v, rho, mass, first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
         hydrodynamic_update(n, dt, v, p.e, rho, h, self.acc, self.de_dt, self.drho_dt, self.dh_dt,
                             s.conservative_energy, self.v_old)
