@@ -6,9 +6,9 @@ volume). Both the force and the work use the same pairs, kernel gradients and
 volumes, so the stage conserves momentum and, with the time-centred velocity in
 the work term, total energy to round-off.
 
-Four gathers, each fused with the per-particle update that follows it (one parallel
-region each): stress predictor, force and velocity update, work and energy update,
-stress corrector. The pair geometry (dW/dr, n_ij) comes from the neighbour search, or
+Four gathers, each fused with the per-particle update that follows it, in three
+parallel regions: stress predictor; force and velocity update; work and energy update
+with the stress corrector (both read only velocities final after the force). The pair geometry (dW/dr, n_ij) comes from the neighbour search, or
 from the predicted positions of eq (29) when the deviatoric kernel differs.
 """
 
@@ -85,10 +85,12 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
 
 
 @njit(cache=True, parallel=True)
-def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conservative_energy, v, v_half):
+def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conservative_energy, v_old, v, v_half,
+                            v_tc):
     """a'_i = (1/rho_i) sum_j V_j (tau_i + tau_j) . grad_i W_ij, eq (33) with the factor 2
-    the printed tau_av form lacks; then v^{n+1} = v~ + dt a' (eq 34) and v_half = the
-    velocity of the work term: (v~ + v^{n+1}) / 2, or v~ with the literal energy update."""
+    the printed tau_av form lacks; then v^{n+1} = v~ + dt a' (eq 34), v_half = the velocity
+    of the work term: (v~ + v^{n+1}) / 2, or v~ with the literal energy update, and
+    v_tc = (v^n + v^{n+1}) / 2 for the stress corrector."""
     d = v.shape[1]
     for i in prange(n):
         s0 = 0.0
@@ -107,40 +109,40 @@ def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conser
             v_tilde = v[i, a]
             v[i, a] = v_tilde + dt * (s[a] / rho[i])
             v_half[i, a] = 0.5 * (v_tilde + v[i, a]) if conservative_energy else v_tilde
-
-
-@njit(cache=True, parallel=True)
-def deviatoric_work(n, v_half, rho, vol, first, count, nbr, geo, tau, dt, e, v_old, v, v_tc):
-    """de'_i/dt = -(1/rho_i) sum_j V_j (v_i - v_j) . tau_av . grad_i W_ij, eq (33) in the form
-    that balances the force pair by pair with the full relative velocity (the printed form
-    projects it on n_ij and loses the shear work); then e^{n+1} = e~ + dt de'/dt (eq 34) and
-    v_tc = (v^n + v^{n+1}) / 2 for the stress corrector."""
-    d = v.shape[1]
-    for i in prange(n):
-        s = 0.0
-        for k in range(first[i], first[i] + count[i]):
-            j = nbr[k]
-            w = vol[j] * geo[k, GEO_DWDR]
-            for a in range(d):
-                dv = v_half[i, a] - v_half[j, a]
-                for b in range(d):
-                    s += dv * 0.5 * (tau[i, a, b] + tau[j, a, b]) * (geo[k, GEO_N + b] * w)
-        e[i] += dt * (-s / rho[i])
-        for a in range(d):
             v_tc[i, a] = 0.5 * (v_old[i, a] + v[i, a])
 
 
+@njit(cache=True, inline="always")
+def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
+    """sum_j V_j (v_i - v_j) . tau_av . grad_i W_ij: -rho_i de'_i/dt, eq (33) in the form that
+    balances the force pair by pair with the full relative velocity (the printed form
+    projects it on n_ij and loses the shear work)."""
+    d = v_half.shape[1]
+    s = 0.0
+    for k in range(first[i], first[i] + count[i]):
+        j = nbr[k]
+        w = vol[j] * geo[k, GEO_DWDR]
+        for a in range(d):
+            dv = v_half[i, a] - v_half[j, a]
+            for b in range(d):
+                s += dv * 0.5 * (tau[i, a, b] + tau[j, a, b]) * (geo[k, GEO_N + b] * w)
+    return s
+
+
 @njit(cache=True, parallel=True)
-def stress_corrector(n, v_tc, vol, first, count, nbr, geo, mat, shear_modulus, yield_stress, hardening,
-                     tau, dt, eps_p):
-    """tau^{n+1} = tau^n + dt tau_dot(tau^n, L(v_tc)) with the time-centred velocity, then the
-    von Mises radial return onto Y = Y0 + H eps_p (section 6.2, after eq 34)."""
+def work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, e, mat,
+                              shear_modulus, yield_stress, hardening, tau, eps_p):
+    """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
+    the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau^n, L(v_tc)) with
+    the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
+    (section 6.2, after eq 34). The work reads tau~ only, so tau is updated in place."""
     for blk in prange((n + _BLOCK - 1) // _BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
         for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+            e[i] += dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_new) / rho[i])
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:

@@ -21,8 +21,7 @@ import numpy as np
 
 from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.hydro import godunov_rates, pair_riemann, sph_gradients
-from gsph_cli.core.deviatoric import (deviatoric_acceleration, deviatoric_work, stress_corrector, stress_predictor,
-                                     volumes)
+from gsph_cli.core.deviatoric import deviatoric_acceleration, stress_predictor, volumes, work_and_stress_corrector
 from gsph_cli.core.integrate import (cfl_time_step, end_of_step_update, hydrodynamic_update, predicted_positions,
                                      update_pressure)
 from gsph_cli.core.neighbours import NeighbourSearch, cell_keys, pair_geometry
@@ -230,10 +229,10 @@ class GodunovStepper:
             pair_geometry(n, x_dev, b["h"], s.deviatoric_kernel, first, count, nbr, geo)  # eq (30)
         stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, tau_new)
         self._refresh(tau_new, "deviator")
-        deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, v, v_half)
+        deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, self.v_old, v,
+                                v_half, v_tc)
         self._refresh(v, "vector")
         self._refresh(v_half, "vector")
-        deviatoric_work(n, v_half, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, self.v_old, v, v_tc)
         self._refresh(v_tc, "vector")
-        stress_corrector(n, v_tc, vol, first, count, nbr, geo, mat, mt.shear_modulus, mt.yield_stress,
-                         mt.hardening, tau, dt, p.eps_p)
+        work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, mat,
+                                  mt.shear_modulus, mt.yield_stress, mt.hardening, tau, p.eps_p)
