@@ -172,8 +172,6 @@ class ArtificialViscosityStepper(GodunovStepper):
         self.start = {name: np.zeros((n,) + shape) for name, shape in
                       (("x", (d,)), ("v", (d,)), ("rho", ()), ("e", ()), ("tau", (3, 3)))}
         self.dtau_dt = np.zeros((n, 3, 3))
-        if "vol" not in self._buf:  # the GSPH stepper keeps volumes only for strength
-            self._buf["vol"] = np.zeros((self.rows,))
 
     def _rates(self, first, count, nbr, geo, rows) -> None:
         b, mt = self._buf, self.materials

@@ -93,17 +93,28 @@ def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conser
     v_tc = (v^n + v^{n+1}) / 2 for the stress corrector."""
     d = v.shape[1]
     for i in prange(n):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
+        # Written out per dimension, with tau_i in registers (as velocity_gradient).
+        ti00, ti01, ti02 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 0, 2]
+        ti10, ti11, ti12 = tau[i, 1, 0], tau[i, 1, 1], tau[i, 1, 2]
+        ti20, ti21, ti22 = tau[i, 2, 0], tau[i, 2, 1], tau[i, 2, 2]
+        s0 = s1 = s2 = 0.0
         for k in range(first[i], first[i] + count[i]):
             j = nbr[k]
             w = vol[j] * geo[k, GEO_DWDR]
-            for b in range(d):
-                g = geo[k, GEO_N + b] * w
-                s0 += (tau[i, 0, b] + tau[j, 0, b]) * g
-                s1 += (tau[i, 1, b] + tau[j, 1, b]) * g
-                s2 += (tau[i, 2, b] + tau[j, 2, b]) * g
+            g0 = geo[k, GEO_N] * w
+            s0 += (ti00 + tau[j, 0, 0]) * g0
+            if d > 1:
+                g1 = geo[k, GEO_N + 1] * w
+                s0 += (ti01 + tau[j, 0, 1]) * g1
+                s1 += (ti10 + tau[j, 1, 0]) * g0
+                s1 += (ti11 + tau[j, 1, 1]) * g1
+            if d > 2:
+                g2 = geo[k, GEO_N + 2] * w
+                s0 += (ti02 + tau[j, 0, 2]) * g2
+                s1 += (ti12 + tau[j, 1, 2]) * g2
+                s2 += (ti20 + tau[j, 2, 0]) * g0
+                s2 += (ti21 + tau[j, 2, 1]) * g1
+                s2 += (ti22 + tau[j, 2, 2]) * g2
         s = (s0, s1, s2)
         for a in range(d):
             v_tilde = v[i, a]
@@ -118,14 +129,34 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
     balances the force pair by pair with the full relative velocity (the printed form
     projects it on n_ij and loses the shear work)."""
     d = v_half.shape[1]
+    # Written out per dimension, terms in the order a, then b (as velocity_gradient).
+    ti00, ti01, ti02 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 0, 2]
+    ti10, ti11, ti12 = tau[i, 1, 0], tau[i, 1, 1], tau[i, 1, 2]
+    ti20, ti21, ti22 = tau[i, 2, 0], tau[i, 2, 1], tau[i, 2, 2]
     s = 0.0
     for k in range(first[i], first[i] + count[i]):
         j = nbr[k]
         w = vol[j] * geo[k, GEO_DWDR]
-        for a in range(d):
-            dv = v_half[i, a] - v_half[j, a]
-            for b in range(d):
-                s += dv * 0.5 * (tau[i, a, b] + tau[j, a, b]) * (geo[k, GEO_N + b] * w)
+        g0 = geo[k, GEO_N] * w
+        g1 = geo[k, GEO_N + 1] * w if d > 1 else 0.0
+        g2 = geo[k, GEO_N + 2] * w if d > 2 else 0.0
+        dv = v_half[i, 0] - v_half[j, 0]
+        s += dv * 0.5 * (ti00 + tau[j, 0, 0]) * g0
+        if d > 1:
+            s += dv * 0.5 * (ti01 + tau[j, 0, 1]) * g1
+        if d > 2:
+            s += dv * 0.5 * (ti02 + tau[j, 0, 2]) * g2
+        if d > 1:
+            dv = v_half[i, 1] - v_half[j, 1]
+            s += dv * 0.5 * (ti10 + tau[j, 1, 0]) * g0
+            s += dv * 0.5 * (ti11 + tau[j, 1, 1]) * g1
+            if d > 2:
+                s += dv * 0.5 * (ti12 + tau[j, 1, 2]) * g2
+        if d > 2:
+            dv = v_half[i, 2] - v_half[j, 2]
+            s += dv * 0.5 * (ti20 + tau[j, 2, 0]) * g0
+            s += dv * 0.5 * (ti21 + tau[j, 2, 1]) * g1
+            s += dv * 0.5 * (ti22 + tau[j, 2, 2]) * g2
     return s
 
 

@@ -118,13 +118,13 @@ def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, count, nbr, geo,
 
 
 @njit(cache=True, parallel=True)
-def godunov_rates(n, v, rho, m, first, count, nbr, geo, star, drho_dt, acc, de_dt):
+def godunov_rates(n, v, rho, vol, first, count, nbr, geo, star, drho_dt, acc, de_dt):
     """The GSPH Euler equations with Riemann fluxes, eq (20).
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
     dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
-    with V_j = m_j / rho_j, v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr; P* and u*
+    with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr; P* and u*
     from pair_riemann, posed along n_ab of the lower index a: v*_ij = u* if i < j, else -u*."""
     d = v.shape[1]
     for i in prange(n):
@@ -142,10 +142,10 @@ def godunov_rates(n, v, rho, m, first, count, nbr, geo, star, drho_dt, acc, de_d
             v_star = star[k, 1] if i < j else -star[k, 1]
             v_ir = project(v, i, n0, n1, n2, d)
             dwdr = geo[k, GEO_DWDR]
-            vol = m[j] / rho[j]
-            sum_rho += vol * (v_ir - v_star) * dwdr
-            sum_e += vol * p_star * (v_ir - v_star) * dwdr
-            f = -2.0 / rho[i] * vol * p_star * dwdr
+            vol_j = vol[j]
+            sum_rho += vol_j * (v_ir - v_star) * dwdr
+            sum_e += vol_j * p_star * (v_ir - v_star) * dwdr
+            f = -2.0 / rho[i] * vol_j * p_star * dwdr
             a0 += f * n0
             a1 += f * n1
             a2 += f * n2

@@ -186,10 +186,11 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
             dx = x[i, a] - x[j, a]
             r2 += dx * dx
         r = math.sqrt(r2)
+        r_inv = 1.0 / r
         geo[e, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
         geo[e, GEO_R] = r
         for a in range(d):
-            geo[e, GEO_N + a] = (x[i, a] - x[j, a]) / r
+            geo[e, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
     return count
 
 
@@ -251,10 +252,11 @@ def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
                 for col in range(geo.shape[1]):
                     geo[k, col] = 0.0
                 continue
+            r_inv = 1.0 / r
             geo[k, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
             geo[k, GEO_R] = r
             for a in range(d):
-                geo[k, GEO_N + a] = (x[i, a] - x[j, a]) / r
+                geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
 
 
 @njit(cache=True, inline="always")

@@ -86,12 +86,13 @@ class GodunovStepper:
         self.rows = n if self.boundaries is None else n + n // 8 + 64
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in _EXTENDED}
         self._views: dict = {}
+        self._buf["vol"] = np.zeros(self.rows)
         if scheme.order == 2:
             self._buf["grad_rho"] = np.zeros((self.rows, d))
             self._buf["grad_p"] = np.zeros((self.rows, d))
             self._buf["grad_v"] = np.zeros((self.rows, d, d))
         if self.strength:
-            for name, shape in (("tau_new", (3, 3)), ("v_half", (d,)), ("v_tc", (d,)), ("vol", ())):
+            for name, shape in (("tau_new", (3, 3)), ("v_half", (d,)), ("v_tc", (d,))):
                 self._buf[name] = np.zeros((self.rows,) + shape)
             if self.kernel_switch:
                 self._buf["x_dev"] = np.zeros((self.rows, d))
@@ -197,7 +198,8 @@ class GodunovStepper:
             self.star = np.empty((nbr.shape[0], 2))
         pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, count, nbr, geo, s.order, s.riemann, dt,
                      *grads, self.star)
-        godunov_rates(n, v, rho, mass, first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
+        volumes(m, mass, rho, b["vol"])
+        godunov_rates(n, v, rho, b["vol"], first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
         hydrodynamic_update(n, dt, v, p.e, rho, h, self.acc, self.de_dt, self.drho_dt, self.dh_dt,
                             s.conservative_energy, self.v_old)

@@ -77,8 +77,13 @@ def kernel_w(code, r, h, d):
 @njit(cache=True)
 def kernel_dwdr(code, r, h, d):
     """dW/dr at (r, h) in d dimensions (<= 0 for every kernel here)."""
-    q = r / h
-    s = _sigma(code, d) / h ** (d + 1)
+    h_inv = 1.0 / h  # one division per pair in the neighbour search; the rest products
+    q = r * h_inv
+    s = _sigma(code, d) * h_inv * h_inv
+    if d > 1:
+        s *= h_inv
+    if d > 2:
+        s *= h_inv
     if code == GAUSSIAN:
         return -2.0 * q * s * math.exp(-q * q) if q < _GAUSS_CUT else 0.0
     if code == M4:
