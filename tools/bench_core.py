@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Throughput, scaling and time per stage of the Numba core on fixed Taylor-bar problems.
 
-Each row steps one problem for a fixed number of steps of GodunovStepper (the runner's
+Each row steps one problem for a fixed number of steps of the deck's stepper (the runner's
 time loop is not involved) in its own process, so that its peak memory is its own:
 
   2D iron Taylor bar (decks/taylor_bar_gsph.toml), GSPH first order M4/M4, and second
-  order, at about 5k, 20k, 80k and 320k particles; 3D copper bar
-  (decks/taylor_bar_copper_3d.toml) at about 20k and 100k. (AVSPH does not exist yet: no
-  row for it.)
+  order, at about 5k, 20k, 80k and 320k particles, and AVSPH (1, 1) with M4 (the deck
+  with scheme.kind=avsph, as decks/taylor_bar_avsph_11.toml) at about 5k, 20k and 80k;
+  3D copper bar (decks/taylor_bar_copper_3d.toml) at about 20k and 100k.
 
 Columns: particle-steps per second; neighbour-list entries per second (each pair counted
 from both ends, as the gathers visit it); the share of the step in each stage; peak
@@ -43,10 +43,12 @@ PROBLEMS = [
      [(5e3, 0.2e-3), (20e3, 0.1e-3), (80e3, 0.05e-3), (320e3, 0.025e-3)]),
     ("2d-o2", "2D GSPH order 2 M4/M4", DECK_2D, ["scheme.reconstruction=2"],
      [(5e3, 0.2e-3), (20e3, 0.1e-3), (80e3, 0.05e-3), (320e3, 0.025e-3)]),
+    ("2d-av11", "2D AVSPH (1,1) M4", DECK_2D, ["scheme.kind=avsph", "scheme.av_alpha=1.0", "scheme.av_beta=1.0"],
+     [(5e3, 0.2e-3), (20e3, 0.1e-3), (80e3, 0.05e-3)]),
     ("3d-o1", "3D GSPH order 1 M4/M4", DECK_3D, [],
      [(20e3, 0.38e-3), (100e3, 0.222e-3)]),
 ]
-STAGES = ("neighbours", "gradients", "hydrodynamic", "deviatoric", "update", "ghosts", "other", "output")
+STAGES = ("neighbours", "gradients", "hydrodynamic", "deviatoric", "avsph", "update", "ghosts", "other", "output")
 
 
 def steps_for(n: int, quick: bool) -> int:
@@ -84,7 +86,6 @@ def run_problem(spec: dict) -> dict:
     # gsph first: it sets the OpenMP wait policy, read when Numba starts its threads.
     from gsph_cli.case import build_case
     from gsph_cli.core.state import Particles
-    from gsph_cli.core.stepper import GodunovStepper
     from gsph_cli.deck import load_deck
 
     if spec["threads"]:
@@ -95,14 +96,14 @@ def run_problem(spec: dict) -> dict:
     p = case.initial_particles()
     # Compile or load every stage on a few particles first, as the runner does.
     few = Particles(**{k: getattr(p, k)[:8].copy() for k in p.__dataclass_fields__})
-    tiny = GodunovStepper(few, case.materials, case.scheme, case.boundaries())
+    tiny = case.stepper(few)
     tiny.refresh_eos()
     tiny.step(tiny.stable_dt() * 1e-3)
     del tiny, few
     base_kib = _status_kib("VmRSS:") - sum(getattr(p, k).nbytes for k in p.__dataclass_fields__) // 1024
     peak_ok = _reset_peak_rss()
 
-    stepper = GodunovStepper(p, case.materials, case.scheme, case.boundaries())
+    stepper = case.stepper(p)
     stepper.refresh_eos()
     dt0 = stepper.stable_dt()
     for _ in range(spec["warm_steps"]):
@@ -208,7 +209,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke test: smallest size of each problem, 5 steps")
     ap.add_argument("--threads", type=int, default=0, help="threads (default: all cores)")
-    ap.add_argument("--rows", nargs="+", default=[k for k, *_ in PROBLEMS], help="problems: 2d-o1 2d-o2 3d-o1")
+    ap.add_argument("--rows", nargs="+", default=[k for k, *_ in PROBLEMS], help="problems: 2d-o1 2d-o2 2d-av11 3d-o1")
     ap.add_argument("--max-particles", type=float, default=float("inf"), help="skip larger sizes")
     ap.add_argument("--steps", type=int, default=0, help="steps per row (default: ~4e6 particle-steps)")
     ap.add_argument("--no-jit", action="store_true", help="skip the cold/warm compile probes")
@@ -269,9 +270,10 @@ def main() -> None:
         print("  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))))
         if i == 0:
             print("  ".join("-" * w for w in widths))
-    print("(stages: neighbours, gradients and reconstruction slopes, hydrodynamic rates, deviatoric stage,\n"
-          " per-particle updates, ghosts, other = dt and Python; output = one snapshot of every format at\n"
-          " the deck's cadence. pairs = neighbour-list entries. B/part = peak bytes per particle.)")
+    print("(stages: neighbours, gradients and reconstruction slopes, hydrodynamic rates (Riemann problems and\n"
+          " their gather), deviatoric stage, AVSPH predictor-corrector (rates and updates), per-particle\n"
+          " updates, ghosts, other = dt and Python; output = one snapshot of every format at the deck's\n"
+          " cadence. pairs = neighbour-list entries. B/part = peak bytes per particle.)")
     checks = []
     if scaling:
         one, many = scaling
