@@ -8,8 +8,9 @@ the work term, total energy to round-off.
 
 Four gathers, each fused with the per-particle update that follows it, in three
 parallel regions: stress predictor; force and velocity update; work and energy update
-with the stress corrector (both read only velocities final after the force). The pair geometry (dW/dr, n_ij) comes from the neighbour search, or
-from the predicted positions of eq (29) when the deviatoric kernel differs.
+with the stress corrector (both read only velocities final after the force). The pair
+geometry (dW/dr, n_ij) comes from the neighbour search, or from the predicted positions
+of eq (29) when the deviatoric kernel differs.
 """
 
 import math

@@ -17,8 +17,9 @@ left out.
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
 and ``geo``. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
 in the same pass that counts; the few particles with more neighbours than that
-get their lists again, appended after the slots. The buffers live in
-NeighbourSearch and are reused from step to step.
+get their lists again, appended after the slots. The fill reads the candidates'
+positions and h from a copy in cell order (``xh``), in sequence whatever the order of
+the particles. The buffers live in NeighbourSearch and are reused from step to step.
 """
 
 import math
@@ -147,8 +148,20 @@ def cell_stencils(n_cells, cell_key, n0, n1, n2, d, table_key, table_cell, stenc
                     o += 1
 
 
+@njit(cache=True, parallel=True)
+def sorted_candidates(rows, x, h, order, xh):
+    """xh[k] = (x_j, h_j) of j = order[k]: the candidates in cell order, read in sequence by the
+    list fill however the particles themselves are ordered."""
+    d = x.shape[1]
+    for k in prange(rows):
+        j = order[k]
+        for a in range(d):
+            xh[k, a] = x[j, a]
+        xh[k, d] = h[j]
+
+
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
+def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
                      nbr, geo, base, limit):
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on;
     returns how many i has."""
@@ -156,6 +169,7 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
+    hi = h[i]
     c = cell_of[i]
     count = 0
     for o in range(n_stencil):
@@ -166,18 +180,17 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
             # Branch-free: about half the candidates are taken, at random; every candidate
             # is written at the next free entry and only a taken one advances it. r2 > 0
             # leaves out i itself and coincident particles.
-            j = order[k]
-            dx = xi0 - x[j, 0]
+            dx = xi0 - xh[k, 0]
             r2 = dx * dx
             if d > 1:
-                dx = xi1 - x[j, 1]
+                dx = xi1 - xh[k, 1]
                 r2 += dx * dx
             if d > 2:
-                dx = xi2 - x[j, 2]
+                dx = xi2 - xh[k, 2]
                 r2 += dx * dx
-            reach = kappa * 0.5 * (h[i] + h[j])
+            reach = kappa * 0.5 * (hi + xh[k, d])
             if count < limit:
-                nbr[base + count] = j
+                nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
     for e in range(base, base + min(count, limit)):
         j = nbr[e]
@@ -195,12 +208,12 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
 
 
 @njit(cache=True, parallel=True)
-def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, stencil, cap, first, count, nbr, geo):
+def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, cap, first, count, nbr, geo):
     """First pass: every particle's list into its slot of `cap` entries, and its full count."""
     n_stencil = stencil.shape[1]
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
                                     nbr, geo, i * cap, cap)
 
 
@@ -223,14 +236,14 @@ def place_overflow(n_query, cap, count, first, overflow):
 
 
 @njit(cache=True, parallel=True)
-def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, stencil, first, count,
+def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, first, count,
                   nbr, geo):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
     is its exact count: no write strays into the next list)."""
     n_stencil = stencil.shape[1]
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
+        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
                          nbr, geo, first[i], count[i])
 
 
@@ -285,6 +298,7 @@ class NeighbourSearch:
         self.keys = np.empty(0, dtype=np.int64)
         self.cell_of = np.empty(0, dtype=np.int64)
         self.order = np.empty(0, dtype=np.int64)
+        self.xh = np.empty((0, dimension + 1))
         self.cell_key = np.empty(0, dtype=np.int64)
         self.cell_first = np.empty(0, dtype=np.int64)
         self.table_key = np.empty(0, dtype=np.int64)
@@ -304,6 +318,7 @@ class NeighbourSearch:
         self.keys = _grown(self.keys, n_all)
         self.cell_of = _grown(self.cell_of, n_all)
         self.order = _grown(self.order, n_all)
+        self.xh = _grown(self.xh, n_all)
         self.cell_key = _grown(self.cell_key, n_all)
         self.cell_first = _grown(self.cell_first, n_all + 1)
         n0, n1, n2 = cell_keys(x, h, n_all, self.kappa, self.keys)
@@ -318,6 +333,7 @@ class NeighbourSearch:
                 break
             self.table_key = np.empty(2 * self.table_key.shape[0], dtype=np.int64)
             self.table_cell = np.empty_like(self.table_key)
+        sorted_candidates(n_all, x, h, self.order, self.xh)
         self.stencil = _grown(self.stencil, n_cells)
         cell_stencils(n_cells, self.cell_key, n0, n1, n2, self.d, self.table_key, self.table_cell, self.stencil)
 
@@ -326,7 +342,7 @@ class NeighbourSearch:
         self.count = _grown(self.count, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
-        args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.stencil)
+        args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.xh, self.stencil)
         fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo)
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
