@@ -35,7 +35,7 @@ GEO_R = 1
 GEO_N = 2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def cell_keys(x, h, n, kappa, keys):
     """keys[i] = linear key of the cell of i, for cells of size kappa * max h (coordinates
     shifted by one so that every probed neighbour cell has coordinates >= 0). Returns the
@@ -59,7 +59,7 @@ def cell_keys(x, h, n, kappa, keys):
     n0 = int(np.floor((hi0 - lo0) / cell)) + 3
     n1 = int(np.floor((hi1 - lo1) / cell)) + 3 if d > 1 else 1
     n2 = int(np.floor((hi2 - lo2) / cell)) + 3 if d > 2 else 1
-    for i in prange(n):
+    for i in range(n):
         c0 = int(np.floor((x[i, 0] - lo0) / cell)) + 1
         c1 = int(np.floor((x[i, 1] - lo1) / cell)) + 1 if d > 1 else 0
         c2 = int(np.floor((x[i, 2] - lo2) / cell)) + 1 if d > 2 else 0
