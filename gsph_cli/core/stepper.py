@@ -11,7 +11,11 @@ copies in or out. A field replaced from outside (``p.x = ...``) is taken over at
 the next step.
 
 Particles are put in cell order when the stepper is made (``reorder``), so that
-neighbours are close in memory; ``pid`` keeps each particle's identity.
+neighbours are close in memory; ``pid`` keeps each particle's identity. They are not
+reordered during a run: measured on the 2D Taylor bar (19k particles, 40 us, 5,900
+steps) a fresh reorder at the end changed the step time by 1%, within noise: the bar
+flows little. (The neighbour fill now reads its candidates from a cell-ordered copy,
+which takes part of what a reorder would buy.)
 """
 
 import time
