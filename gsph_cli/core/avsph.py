@@ -89,15 +89,18 @@ def avsph_rates(n, v, rho, p, c, m, h, tau, vol, mat, shear_modulus, first, coun
                 if strength:
                     g = (g0, g1, g2)
                     w = (w0, w1, w2)
-                    t = [0.0, 0.0, 0.0]
                     for q in range(d):
+                        t = 0.0  # ((tau_i si + tau_j sj) . grad_i W)_q
                         for s in range(d):
-                            t[q] += (tau[i, q, s] * si + tau[j, q, s] * sj) * g[s]
+                            t += (tau[i, q, s] * si + tau[j, q, s] * sj) * g[s]
                             own += w[q] * tau[i, q, s] * si * g[s]
                             L[q, s] -= vol[j] * w[q] * g[s]  # (v_j - v_i)_q (grad_i W)_s
-                    f0 += t[0]
-                    f1 += t[1]
-                    f2 += t[2]
+                        if q == 0:
+                            f0 += t
+                        elif q == 1:
+                            f1 += t
+                        else:
+                            f2 += t
                 div += vol[j] * vg
                 a0 += m[j] * f0
                 a1 += m[j] * f1
