@@ -81,22 +81,27 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
     assert start[-1] == near.sum() and len(index) == near.sum()
 
 
-def test_every_entry_has_its_mirror():
-    """The lists are symmetric, and mirror_entry finds the other end of every pair (the
-    Riemann problem of a pair is solved once and written at both entries)."""
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_every_entry_has_its_mirror(dim):
+    """The lists are symmetric, and mirror_entry finds the other end of every pair in the
+    stencil cell at the opposite offset (the Riemann problem of a pair is solved once and
+    written at both entries)."""
     rng = np.random.default_rng(7)
     n = 300
-    x = rng.random((n, 2))
+    x = rng.random((n, dim)) * np.array([1.0, 0.5, 0.3][:dim])
     h = 0.02 + 0.06 * rng.random(n)
-    search = NeighbourSearch(2, 2.0, M4)
+    search = NeighbourSearch(dim, 2.0, M4)
     for build in range(2):  # slots sized exactly, then lists that overflow
         first, count, nbr, geo = search.build(x + 1e-3 * build, h, n)
+        block = search.block
         for i in range(n):
-            for k in range(first[i], first[i] + count[i]):
-                km = mirror_entry(nbr[k], i, first, count, nbr)
-                assert km >= 0 and nbr[km] == i
-                assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
-                assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
+            assert block[i, 0] == 0 and block[i, -1] == count[i]
+            for o in range(block.shape[1] - 1):
+                for k in range(first[i] + block[i, o], first[i] + block[i, o + 1]):
+                    km = mirror_entry(nbr[k], i, o, first, block, nbr)
+                    assert km >= 0 and nbr[km] == i
+                    assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
+                    assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
 
 
 def test_reorder_keeps_every_particle_whole():

@@ -82,39 +82,48 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
     return s
 
 
-@njit(cache=True, parallel=True)
-def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, count, nbr, geo, order, solver, dt,
-                 grad_rho, grad_p, grad_v, star):
-    """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j: right
-    state i, left state j, along n_ij; stored at the pair's entry in both lists (star[k] =
-    [P*, u*]). Race-free: an entry of j's list is written only by the pair's lower end, once."""
+@njit(cache=True, inline="always")
+def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v):
+    """(P*, u*) of pair (i, j) at entry k of i's list: right state i, left state j, along n_ij."""
     d = v.shape[1]
+    r = geo[k, GEO_R]
+    n0 = geo[k, GEO_N]
+    n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
+    n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
+    u_r = project(v, i, n0, n1, n2, d)
+    u_l = project(v, j, n0, n1, n2, d)
+    rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
+    if order == 2:
+        rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
+        if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
+                       rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
+            rho_r, p_r, ur, rho_l, p_l, ul = rec
+    ka, kb = mat[i], mat[j]
+    return _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                         mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+
+
+@njit(cache=True, parallel=True)
+def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo, order, solver, dt,
+                 grad_rho, grad_p, grad_v, star):
+    """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j, and
+    stored at the pair's entry in both lists (star[k] = [P*, u*]). Race-free: an entry of j's
+    list is written only by the pair's lower end, once. The lists are walked stencil cell by
+    stencil cell (block), which tells mirror_entry where in j's list to look."""
     for i in prange(n):
-        for k in range(first[i], first[i] + count[i]):
-            j = nbr[k]
-            if j < i:
-                continue
-            r = geo[k, GEO_R]
-            n0 = geo[k, GEO_N]
-            n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
-            n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
-            u_r = project(v, i, n0, n1, n2, d)
-            u_l = project(v, j, n0, n1, n2, d)
-            rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
-            if order == 2:
-                rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
-                if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
-                               rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
-                    rho_r, p_r, ur, rho_l, p_l, ul = rec
-            ka, kb = mat[i], mat[j]
-            p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
-                                           mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-            star[k, 0] = p_star
-            star[k, 1] = u_star
-            if j < n:  # a ghost has no list
-                km = mirror_entry(j, i, first, count, nbr)
-                star[km, 0] = p_star
-                star[km, 1] = u_star
+        for o in range(block.shape[1] - 1):
+            for k in range(first[i] + block[i, o], first[i] + block[i, o + 1]):
+                j = nbr[k]
+                if j < i:
+                    continue
+                p_star, u_star = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver,
+                                            grad_rho, grad_p, grad_v)
+                star[k, 0] = p_star
+                star[k, 1] = u_star
+                if j < n:  # a ghost has no list
+                    km = mirror_entry(j, i, o, first, block, nbr)
+                    star[km, 0] = p_star
+                    star[km, 1] = u_star
 
 
 @njit(cache=True, parallel=True)

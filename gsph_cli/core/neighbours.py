@@ -15,7 +15,8 @@ GEO_DWDR, GEO_R, GEO_N + a). Coincident pairs (r_ij = 0) carry no force and are
 left out.
 
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
-and ``geo``. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
+and ``geo``, those of its stencil cell o from first[i] + block[i, o] to first[i] +
+block[i, o + 1]. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
 in the same pass that counts; the few particles with more neighbours than that
 get their lists again, appended after the slots. The fill reads the candidates'
 positions and h from a copy in cell order (``xh``), in sequence whatever the order of
@@ -162,9 +163,10 @@ def sorted_candidates(rows, x, h, order, xh):
 
 @njit(cache=True, inline="always")
 def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                     nbr, geo, base, limit):
-    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on;
-    returns how many i has."""
+                     nbr, geo, block, base, limit):
+    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
+    where each stencil cell's entries start (block[i, o], from the list's start); returns how
+    many neighbours i has."""
     d = x.shape[1]
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
@@ -173,6 +175,7 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
     c = cell_of[i]
     count = 0
     for o in range(n_stencil):
+        block[i, o] = count
         cn = stencil[c, o]
         if cn < 0:
             continue
@@ -192,6 +195,7 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
             if count < limit:
                 nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
+    block[i, n_stencil] = count
     for e in range(base, base + min(count, limit)):
         j = nbr[e]
         r2 = 0.0
@@ -208,13 +212,14 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
 
 
 @njit(cache=True, parallel=True)
-def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, cap, first, count, nbr, geo):
+def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, cap, first, count, nbr, geo,
+               block):
     """First pass: every particle's list into its slot of `cap` entries, and its full count."""
     n_stencil = stencil.shape[1]
     for i in prange(n_query):
         first[i] = i * cap
         count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                                    nbr, geo, i * cap, cap)
+                                    nbr, geo, block, i * cap, cap)
 
 
 @njit(cache=True)
@@ -237,14 +242,14 @@ def place_overflow(n_query, cap, count, first, overflow):
 
 @njit(cache=True, parallel=True)
 def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, first, count,
-                  nbr, geo):
+                  nbr, geo, block):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
     is its exact count: no write strays into the next list)."""
     n_stencil = stencil.shape[1]
     for t in prange(n_over):
         i = overflow[t]
         _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                         nbr, geo, first[i], count[i])
+                         nbr, geo, block, first[i], count[i])
 
 
 @njit(cache=True, parallel=True)
@@ -273,10 +278,12 @@ def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
 
 
 @njit(cache=True, inline="always")
-def mirror_entry(j, i, first, count, nbr):
-    """The entry of i in j's list: the pair's other end (the lists are symmetric: j lists i
-    whenever i lists j)."""
-    for k in range(first[j], first[j] + count[j]):
+def mirror_entry(j, i, o, first, block, nbr):
+    """The entry of i in j's list, for i's entry of j in stencil cell o: the pair's other end.
+    The lists are symmetric (j lists i whenever i lists j) and i is in j's stencil cell at
+    the opposite offset, n_stencil - 1 - o; its few entries are searched."""
+    o_back = block.shape[1] - 2 - o
+    for k in range(first[j] + block[j, o_back], first[j] + block[j, o_back + 1]):
         if nbr[k] == i:
             return k
     return -1
@@ -307,6 +314,7 @@ class NeighbourSearch:
         self.first = np.empty(0, dtype=np.int64)
         self.count = np.empty(0, dtype=np.int64)
         self.overflow = np.empty(0, dtype=np.int64)
+        self.block = np.empty((0, 3**dimension + 1), dtype=np.int32)
         self.nbr = np.empty(0, dtype=np.int32)
         self.geo = np.empty((0, 2 + dimension))
         self.pairs = 0  # neighbour entries of the last build
@@ -340,10 +348,11 @@ class NeighbourSearch:
         cap = self.cap
         self.first = _grown(self.first, n_query)
         self.count = _grown(self.count, n_query)
+        self.block = _grown(self.block, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
         args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.xh, self.stencil)
-        fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo)
+        fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo, self.block)
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
@@ -354,7 +363,7 @@ class NeighbourSearch:
                 nbr[:n_query * cap] = self.nbr[:n_query * cap]
                 geo[:n_query * cap] = self.geo[:n_query * cap]
                 self.nbr, self.geo = nbr, geo
-            fill_overflow(n_over, self.overflow, *args, self.first, self.count, self.nbr, self.geo)
+            fill_overflow(n_over, self.overflow, *args, self.first, self.count, self.nbr, self.geo, self.block)
         self.pairs = int(total)
         # Next slot size: a little above the mean, so that few lists overflow and few slots
         # stand half empty.

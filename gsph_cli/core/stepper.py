@@ -200,8 +200,8 @@ class GodunovStepper:
             grads = self._no_gradients
         if self.star.shape[0] < nbr.shape[0]:
             self.star = np.empty((nbr.shape[0], 2))
-        pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, count, nbr, geo, s.order, s.riemann, dt,
-                     *grads, self.star)
+        pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, self.search.block, nbr, geo, s.order,
+                     s.riemann, dt, *grads, self.star)
         volumes(m, mass, rho, b["vol"])
         godunov_rates(n, v, rho, b["vol"], first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
