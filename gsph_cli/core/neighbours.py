@@ -15,10 +15,12 @@ GEO_DWDR, GEO_R, GEO_N + a). Coincident pairs (r_ij = 0) carry no force and are
 left out.
 
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
-and ``geo``. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
+and ``geo``, those of its stencil cell o from first[i] + block[i, o] to first[i] +
+block[i, o + 1]. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
 in the same pass that counts; the few particles with more neighbours than that
-get their lists again, appended after the slots. The buffers live in
-NeighbourSearch and are reused from step to step.
+get their lists again, appended after the slots. The fill reads the candidates'
+positions and h from a copy in cell order (``xh``), in sequence whatever the order of
+the particles. The buffers live in NeighbourSearch and are reused from step to step.
 """
 
 import math
@@ -147,18 +149,33 @@ def cell_stencils(n_cells, cell_key, n0, n1, n2, d, table_key, table_cell, stenc
                     o += 1
 
 
+@njit(cache=True, parallel=True)
+def sorted_candidates(rows, x, h, order, xh):
+    """xh[k] = (x_j, h_j) of j = order[k]: the candidates in cell order, read in sequence by the
+    list fill however the particles themselves are ordered."""
+    d = x.shape[1]
+    for k in prange(rows):
+        j = order[k]
+        for a in range(d):
+            xh[k, a] = x[j, a]
+        xh[k, d] = h[j]
+
+
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
-                     nbr, geo, base, limit):
-    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on;
-    returns how many i has."""
+def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
+                     nbr, geo, block, base, limit):
+    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
+    where each stencil cell's entries start (block[i, o], from the list's start); returns how
+    many neighbours i has."""
     d = x.shape[1]
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
+    hi = h[i]
     c = cell_of[i]
     count = 0
     for o in range(n_stencil):
+        block[i, o] = count
         cn = stencil[c, o]
         if cn < 0:
             continue
@@ -166,19 +183,19 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
             # Branch-free: about half the candidates are taken, at random; every candidate
             # is written at the next free entry and only a taken one advances it. r2 > 0
             # leaves out i itself and coincident particles.
-            j = order[k]
-            dx = xi0 - x[j, 0]
+            dx = xi0 - xh[k, 0]
             r2 = dx * dx
             if d > 1:
-                dx = xi1 - x[j, 1]
+                dx = xi1 - xh[k, 1]
                 r2 += dx * dx
             if d > 2:
-                dx = xi2 - x[j, 2]
+                dx = xi2 - xh[k, 2]
                 r2 += dx * dx
-            reach = kappa * 0.5 * (h[i] + h[j])
+            reach = kappa * 0.5 * (hi + xh[k, d])
             if count < limit:
-                nbr[base + count] = j
+                nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
+    block[i, n_stencil] = count
     for e in range(base, base + min(count, limit)):
         j = nbr[e]
         r2 = 0.0
@@ -186,21 +203,23 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil
             dx = x[i, a] - x[j, a]
             r2 += dx * dx
         r = math.sqrt(r2)
+        r_inv = 1.0 / r
         geo[e, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
         geo[e, GEO_R] = r
         for a in range(d):
-            geo[e, GEO_N + a] = (x[i, a] - x[j, a]) / r
+            geo[e, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
     return count
 
 
 @njit(cache=True, parallel=True)
-def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, stencil, cap, first, count, nbr, geo):
+def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, cap, first, count, nbr, geo,
+               block):
     """First pass: every particle's list into its slot of `cap` entries, and its full count."""
     n_stencil = stencil.shape[1]
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
-                                    nbr, geo, i * cap, cap)
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
+                                    nbr, geo, block, i * cap, cap)
 
 
 @njit(cache=True)
@@ -222,15 +241,15 @@ def place_overflow(n_query, cap, count, first, overflow):
 
 
 @njit(cache=True, parallel=True)
-def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, stencil, first, count,
-                  nbr, geo):
+def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, first, count,
+                  nbr, geo, block):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
     is its exact count: no write strays into the next list)."""
     n_stencil = stencil.shape[1]
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, stencil, n_stencil,
-                         nbr, geo, first[i], count[i])
+        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
+                         nbr, geo, block, first[i], count[i])
 
 
 @njit(cache=True, parallel=True)
@@ -251,10 +270,23 @@ def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
                 for col in range(geo.shape[1]):
                     geo[k, col] = 0.0
                 continue
+            r_inv = 1.0 / r
             geo[k, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
             geo[k, GEO_R] = r
             for a in range(d):
-                geo[k, GEO_N + a] = (x[i, a] - x[j, a]) / r
+                geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
+
+
+@njit(cache=True, inline="always")
+def mirror_entry(j, i, o, first, block, nbr):
+    """The entry of i in j's list, for i's entry of j in stencil cell o: the pair's other end.
+    The lists are symmetric (j lists i whenever i lists j) and i is in j's stencil cell at
+    the opposite offset, n_stencil - 1 - o; its few entries are searched."""
+    o_back = block.shape[1] - 2 - o
+    for k in range(first[j] + block[j, o_back], first[j] + block[j, o_back + 1]):
+        if nbr[k] == i:
+            return k
+    return -1
 
 
 def _grown(a: np.ndarray, rows: int) -> np.ndarray:
@@ -273,6 +305,7 @@ class NeighbourSearch:
         self.keys = np.empty(0, dtype=np.int64)
         self.cell_of = np.empty(0, dtype=np.int64)
         self.order = np.empty(0, dtype=np.int64)
+        self.xh = np.empty((0, dimension + 1))
         self.cell_key = np.empty(0, dtype=np.int64)
         self.cell_first = np.empty(0, dtype=np.int64)
         self.table_key = np.empty(0, dtype=np.int64)
@@ -281,6 +314,7 @@ class NeighbourSearch:
         self.first = np.empty(0, dtype=np.int64)
         self.count = np.empty(0, dtype=np.int64)
         self.overflow = np.empty(0, dtype=np.int64)
+        self.block = np.empty((0, 3**dimension + 1), dtype=np.int32)
         self.nbr = np.empty(0, dtype=np.int32)
         self.geo = np.empty((0, 2 + dimension))
         self.pairs = 0  # neighbour entries of the last build
@@ -292,6 +326,7 @@ class NeighbourSearch:
         self.keys = _grown(self.keys, n_all)
         self.cell_of = _grown(self.cell_of, n_all)
         self.order = _grown(self.order, n_all)
+        self.xh = _grown(self.xh, n_all)
         self.cell_key = _grown(self.cell_key, n_all)
         self.cell_first = _grown(self.cell_first, n_all + 1)
         n0, n1, n2 = cell_keys(x, h, n_all, self.kappa, self.keys)
@@ -306,16 +341,18 @@ class NeighbourSearch:
                 break
             self.table_key = np.empty(2 * self.table_key.shape[0], dtype=np.int64)
             self.table_cell = np.empty_like(self.table_key)
+        sorted_candidates(n_all, x, h, self.order, self.xh)
         self.stencil = _grown(self.stencil, n_cells)
         cell_stencils(n_cells, self.cell_key, n0, n1, n2, self.d, self.table_key, self.table_cell, self.stencil)
 
         cap = self.cap
         self.first = _grown(self.first, n_query)
         self.count = _grown(self.count, n_query)
+        self.block = _grown(self.block, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
-        args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.stencil)
-        fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo)
+        args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.xh, self.stencil)
+        fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo, self.block)
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
@@ -326,7 +363,7 @@ class NeighbourSearch:
                 nbr[:n_query * cap] = self.nbr[:n_query * cap]
                 geo[:n_query * cap] = self.geo[:n_query * cap]
                 self.nbr, self.geo = nbr, geo
-            fill_overflow(n_over, self.overflow, *args, self.first, self.count, self.nbr, self.geo)
+            fill_overflow(n_over, self.overflow, *args, self.first, self.count, self.nbr, self.geo, self.block)
         self.pairs = int(total)
         # Next slot size: a little above the mean, so that few lists overflow and few slots
         # stand half empty.

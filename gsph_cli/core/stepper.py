@@ -11,7 +11,11 @@ copies in or out. A field replaced from outside (``p.x = ...``) is taken over at
 the next step.
 
 Particles are put in cell order when the stepper is made (``reorder``), so that
-neighbours are close in memory; ``pid`` keeps each particle's identity.
+neighbours are close in memory; ``pid`` keeps each particle's identity. They are not
+reordered during a run: measured on the 2D Taylor bar (19k particles, 40 us, 5,900
+steps) a fresh reorder at the end changed the step time by 1%, within noise: the bar
+flows little. (The neighbour fill now reads its candidates from a cell-ordered copy,
+which takes part of what a reorder would buy.)
 """
 
 import time
@@ -20,9 +24,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from gsph_cli.core.ghosts import Boundaries
-from gsph_cli.core.hydro import godunov_rates, sph_gradients
-from gsph_cli.core.deviatoric import (deviatoric_acceleration, deviatoric_work, stress_corrector, stress_predictor,
-                                     volumes)
+from gsph_cli.core.hydro import godunov_rates, pair_riemann, sph_gradients
+from gsph_cli.core.deviatoric import deviatoric_acceleration, stress_predictor, volumes, work_and_stress_corrector
 from gsph_cli.core.integrate import (cfl_time_step, end_of_step_update, hydrodynamic_update, predicted_positions,
                                      update_pressure)
 from gsph_cli.core.neighbours import NeighbourSearch, cell_keys, pair_geometry
@@ -82,16 +85,18 @@ class GodunovStepper:
         self.de_dt = np.zeros(n)
         self.dh_dt = np.zeros(n)
         self.v_old = np.zeros((n, d))
+        self.star = np.zeros((0, 2))  # P*, u* per neighbour entry, sized with the lists
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
         self.rows = n if self.boundaries is None else n + n // 8 + 64
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in _EXTENDED}
         self._views: dict = {}
+        self._buf["vol"] = np.zeros(self.rows)
         if scheme.order == 2:
             self._buf["grad_rho"] = np.zeros((self.rows, d))
             self._buf["grad_p"] = np.zeros((self.rows, d))
             self._buf["grad_v"] = np.zeros((self.rows, d, d))
         if self.strength:
-            for name, shape in (("tau_new", (3, 3)), ("v_half", (d,)), ("v_tc", (d,)), ("vol", ())):
+            for name, shape in (("tau_new", (3, 3)), ("v_half", (d,)), ("v_tc", (d,))):
                 self._buf[name] = np.zeros((self.rows,) + shape)
             if self.kernel_switch:
                 self._buf["x_dev"] = np.zeros((self.rows, d))
@@ -193,8 +198,12 @@ class GodunovStepper:
             t0 = self.times.add("gradients", t0)
         else:
             grads = self._no_gradients
-        godunov_rates(n, v, rho, pres, c, mass, mat, mt.eos, mt.par, first, count, nbr, geo, s.order, s.riemann, dt,
-                      *grads, self.drho_dt, self.acc, self.de_dt)
+        if self.star.shape[0] < nbr.shape[0]:
+            self.star = np.empty((nbr.shape[0], 2))
+        pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, self.search.block, nbr, geo, s.order,
+                     s.riemann, dt, *grads, self.star)
+        volumes(m, mass, rho, b["vol"])
+        godunov_rates(n, v, rho, b["vol"], first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
         hydrodynamic_update(n, dt, v, p.e, rho, h, self.acc, self.de_dt, self.drho_dt, self.dh_dt,
                             s.conservative_energy, self.v_old)
@@ -226,10 +235,10 @@ class GodunovStepper:
             pair_geometry(n, x_dev, b["h"], s.deviatoric_kernel, first, count, nbr, geo)  # eq (30)
         stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, tau_new)
         self._refresh(tau_new, "deviator")
-        deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, v, v_half)
+        deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, self.v_old, v,
+                                v_half, v_tc)
         self._refresh(v, "vector")
         self._refresh(v_half, "vector")
-        deviatoric_work(n, v_half, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, self.v_old, v, v_tc)
         self._refresh(v_tc, "vector")
-        stress_corrector(n, v_tc, vol, first, count, nbr, geo, mat, mt.shear_modulus, mt.yield_stress,
-                         mt.hardening, tau, dt, p.eps_p)
+        work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, mat,
+                                  mt.shear_modulus, mt.yield_stress, mt.hardening, tau, p.eps_p)
