@@ -67,7 +67,9 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
     report.plot(sweep, table_rows, fits, png_path)
     console.print(f"results: {csv_path}; plot: {png_path}")
     if target is not None:
-        _print_target(table_rows, fits, column, target, console)
+        m = sweep.metrics
+        self_referenced = m["kind"] == "observables" and m["error"] not in m["reference"]
+        _print_target(table_rows, fits, column, target, console, extrapolate=not self_referenced)
     return _exit_code(rows, err)
 
 
@@ -80,7 +82,7 @@ def _orders_table(fits: dict, column: str) -> Table:
     return t
 
 
-def _print_target(rows, fits, column: str, target: float, console: Console) -> None:
+def _print_target(rows, fits, column: str, target: float, console: Console, extrapolate: bool) -> None:
     best = report.cheapest_within(rows, column, target)
     if best is not None:
         console.print(f"cheapest point with {column} <= {target:g}: {best['configuration']} at refine "
@@ -88,6 +90,10 @@ def _print_target(rows, fits, column: str, target: float, console: Console) -> N
                       f"cost {best['cost_seconds']:.3g} s")
         return
     console.print(f"no point reaches {column} <= {target:g}")
+    if not extrapolate:  # each error is against its own configuration's finest run, itself error-free
+        console.print("  (the errors are against each configuration's finest run, so they cannot be "
+                      "extrapolated; give metrics.reference values to estimate the spacing needed)")
+        return
     guesses = report.extrapolate(fits, column, target)
     if guesses:
         g = guesses[0]
