@@ -90,6 +90,30 @@ def test_bad_sweep_files_name_the_key(sweep_file, edit, key, words):
     assert key in str(info.value) and words in str(info.value)
 
 
+@pytest.mark.parametrize("metrics, key, words", [
+    ('names = ["bar_length"]\nerror = "face_width"', "metrics.error", "must be one of metrics.names"),
+    ('names = ["bar_length"]\nreference = { face_width = 0.01 }', "metrics.reference.face_width",
+     "must be one of metrics.names"),
+    ('names = ["bar_length"]\nreference = { bar_length = 0.0 }', "metrics.reference.bar_length",
+     "must be a non-zero number"),
+    ('names = ["bar_lenght"]', "metrics.names", "did you mean \"bar_length\""),
+])
+def test_bad_observable_metrics_name_the_key(sweep_file, metrics, key, words):
+    text = sweep_file.read_text().replace('kind = "riemann"\nwindow = [-0.4, 0.4]', f'kind = "observables"\n{metrics}')
+    sweep_file.write_text(text)
+    with pytest.raises(DeckError) as info:
+        load_sweep(sweep_file)
+    assert key in str(info.value) and words in str(info.value)
+
+
+@pytest.mark.parametrize("option, words", [(["--jobs", "0"], "--jobs must be at least 1"),
+                                           (["--target-error", "-1"], "--target-error must be > 0")])
+def test_bad_sweep_options_exit_2(sweep_file, capsys, option, words):
+    assert main(["sweep", str(sweep_file), *option]) == 2
+    assert words in capsys.readouterr().err
+    assert not (sweep_file.parent / "runs").exists()
+
+
 def test_bad_sweep_file_exits_2_and_runs_nothing(sweep_file, capsys):
     sweep_file.write_text(sweep_file.read_text().replace('"scheme.reconstruction" = 1', '"scheme.reconstruction" = 7'))
     assert main(["sweep", str(sweep_file)]) == 2

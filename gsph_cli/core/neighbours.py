@@ -162,6 +162,26 @@ def sorted_candidates(rows, x, h, order, xh):
 
 
 @njit(cache=True, inline="always")
+def entry_geometry(k, i, j, x, h, kernel, d, geo):
+    """Row k of geo for the pair (i, j): dW/dr at the mean smoothing length, r, and n_ij =
+    (x_i - x_j) / r; all zero for a coincident pair, which then carries nothing."""
+    r2 = 0.0
+    for a in range(d):
+        dx = x[i, a] - x[j, a]
+        r2 += dx * dx
+    r = math.sqrt(r2)
+    if r == 0.0:
+        for col in range(geo.shape[1]):
+            geo[k, col] = 0.0
+        return
+    r_inv = 1.0 / r
+    geo[k, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
+    geo[k, GEO_R] = r
+    for a in range(d):
+        geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
+
+
+@njit(cache=True, inline="always")
 def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
                      nbr, geo, block, base, limit):
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
@@ -197,17 +217,7 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
             count += (r2 < reach * reach) & (r2 > 0.0)
     block[i, n_stencil] = count
     for e in range(base, base + min(count, limit)):
-        j = nbr[e]
-        r2 = 0.0
-        for a in range(d):
-            dx = x[i, a] - x[j, a]
-            r2 += dx * dx
-        r = math.sqrt(r2)
-        r_inv = 1.0 / r
-        geo[e, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
-        geo[e, GEO_R] = r
-        for a in range(d):
-            geo[e, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
+        entry_geometry(e, i, nbr[e], x, h, kernel, d, geo)
     return count
 
 
@@ -256,25 +266,11 @@ def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, or
 def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
     """The geometry of the same pairs at other positions (the deviatoric stage's predicted
     positions, eq 29, with its own kernel): dW/dr, r and n; zero for a pair that would
-    coincide (it then carries nothing, as a coincident pair does)."""
+    coincide."""
     d = x.shape[1]
     for i in prange(n):
         for k in range(first[i], first[i] + count[i]):
-            j = nbr[k]
-            r2 = 0.0
-            for a in range(d):
-                dx = x[i, a] - x[j, a]
-                r2 += dx * dx
-            r = math.sqrt(r2)
-            if r == 0.0:
-                for col in range(geo.shape[1]):
-                    geo[k, col] = 0.0
-                continue
-            r_inv = 1.0 / r
-            geo[k, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
-            geo[k, GEO_R] = r
-            for a in range(d):
-                geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
+            entry_geometry(k, i, nbr[k], x, h, kernel, d, geo)
 
 
 @njit(cache=True, inline="always")

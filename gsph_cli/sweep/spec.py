@@ -35,7 +35,7 @@ from itertools import product
 from pathlib import Path
 
 from gsph_cli.analysis.observables import OBSERVABLES
-from gsph_cli.deck.load import apply_override, format_override
+from gsph_cli.deck.load import apply_override, format_override, toml_value
 from gsph_cli.deck.schema import identifier
 from gsph_cli.deck.spec import Derived, Section, Value, Variant
 from gsph_cli.sweep.metrics import riemann_problem
@@ -113,11 +113,8 @@ class Point:
 @dataclass(frozen=True)
 class Sweep:
     name: str
-    path: Path
     base_deck: Path
     dir: Path
-    axes: tuple  # axis names
-    refines: tuple
     metrics: dict
     points: tuple
 
@@ -153,7 +150,7 @@ def _axis_values(name: str, table, issues: list) -> list[tuple[str, list]]:
             issues.append(DeckIssue(f"{where}.values", f"must be a non-empty array, got {show(values)}"))
         if issues:
             return []
-        return [(format_override(key, v).partition("=")[2], [(key, v)]) for v in values]
+        return [(toml_value(v), [(key, v)]) for v in values]
     out = []
     for label, overrides in table.items():
         if not isinstance(overrides, dict):
@@ -224,8 +221,7 @@ def load_sweep(path: Path) -> Sweep:
                 riemann_problem(point.deck)
             except DeckError as err:
                 raise DeckError(err.issues, f"{source}: point {point.configuration!r}") from None
-    return Sweep(spec["sweep"]["name"], path, base_path, Path(spec["sweep"]["dir"]), tuple(a[0] for a in axes),
-                 tuple(r for r in refines if r is not None), metrics, tuple(points))
+    return Sweep(spec["sweep"]["name"], base_path, Path(spec["sweep"]["dir"]), metrics, tuple(points))
 
 
 def _make_point(base: dict, base_path: Path, labels, overrides, refine, source: str) -> Point:
