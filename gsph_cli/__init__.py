@@ -2,12 +2,17 @@
 
 import os
 
-# Numba's threading layer here is GNU OpenMP, whose idle threads spin at every barrier:
-# when another process holds a core, the spinning thread starves the one that has work,
-# and each of the dozen parallel regions of a step waits a scheduler slice (2 threads
-# measured 14x slower than 1). Passive waiting costs a wake-up (microseconds) per region
-# instead. libgomp reads this when Numba starts its threads, so it is set here, before
-# any module of the package imports Numba.
+# Numba's threading layer here is GNU OpenMP. Its default keeps idle threads spinning for
+# about 3 ms at every barrier: when another process holds a core, the spinning thread
+# starves the one that has work, and each of the dozen parallel regions of a step waits a
+# scheduler slice (2 threads measured 14x slower than 1). Fully passive waiting costs a
+# wake-up per region instead, measured at 70 us on this 2-vCPU VM (the idle vCPU is put to
+# sleep), 10-15% of a 77k-particle step. A short spin (30,000 iterations, ~0.3 ms by
+# libgomp's own estimate) bridges the Python between two regions of a step: measured 59-61
+# ms a step against 66-76 ms passive, and with a busy process on the other core no slower
+# than passive within noise (111-123 ms either way). libgomp reads both when Numba starts
+# its threads, so they are set here, before any module of the package imports Numba.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+os.environ.setdefault("GOMP_SPINCOUNT", "30000")
 
 __version__ = "0.1.0"

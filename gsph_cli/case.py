@@ -43,13 +43,15 @@ class Case:
     def initial_particles(self) -> Particles:
         return build_particles(self.deck, self.materials)
 
-    def stepper(self, particles: Particles):
-        """A stepper of the deck's method for these particles, with its own ghost layers."""
+    def stepper(self, particles: Particles, reorder: bool = True):
+        """A stepper of the deck's method for these particles, with its own ghost layers; it
+        puts them in cell order unless `reorder` is False."""
         if self.method == "avsph":
             from gsph_cli.core.avsph import ArtificialViscosityStepper
 
-            return ArtificialViscosityStepper(particles, self.materials, self.scheme, self.boundaries(), *self.av)
-        return GodunovStepper(particles, self.materials, self.scheme, self.boundaries())
+            return ArtificialViscosityStepper(particles, self.materials, self.scheme, self.boundaries(), *self.av,
+                                              reorder=reorder)
+        return GodunovStepper(particles, self.materials, self.scheme, self.boundaries(), reorder)
 
     def boundaries(self) -> Boundaries:
         """A fresh set of ghost layers for a stepper (empty when no boundary is declared)."""

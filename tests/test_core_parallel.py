@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists,
+from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
                                       mirror_entry)
 from gsph_cli.core.stepper import GodunovStepper
 from gsph_cli.deck import load_deck
@@ -116,6 +116,29 @@ def test_reorder_keeps_every_particle_whole():
     for name in start.__dataclass_fields__:
         assert np.array_equal(getattr(p, name)[back], getattr(start, name)), name
     np.testing.assert_array_equal(stepper.h_max[back], start.h0 * case.scheme.h_max_factor)
+
+
+def test_reorder_restores_cell_order_of_a_scrambled_state():
+    """After the flow has mixed the particles (here: a random permutation of every field),
+    reorder puts each cell's particles together again, every particle whole."""
+    p, stepper = stepped("taylor_bar_gsph.toml", ["bodies.*.spacing=0.5e-3"], 2)
+    by_pid = np.argsort(p.pid)
+    state = {name: getattr(p, name)[by_pid].copy() for name in p.__dataclass_fields__}
+    perm = np.random.default_rng(3).permutation(p.n)
+    for name in p.__dataclass_fields__:
+        getattr(p, name)[:] = getattr(p, name)[perm]
+    for a in (stepper.v_old, stepper.drho_dt, stepper.de_dt, stepper.dh_dt, stepper.acc):
+        a[:] = a[perm]
+    keys = np.empty(p.n, dtype=np.int64)
+    cell_keys(p.x, p.h, p.n, stepper.kappa, keys)
+    assert not np.all(np.diff(keys) >= 0)
+    stepper.reorder()
+    cell_keys(p.x, p.h, p.n, stepper.kappa, keys)
+    assert np.all(np.diff(keys) >= 0)
+    by_pid = np.argsort(p.pid)
+    for name, value in state.items():
+        np.testing.assert_array_equal(getattr(p, name)[by_pid], value, err_msg=name)
+    np.testing.assert_array_equal(stepper.h_max, p.h0 * stepper.scheme.h_max_factor)
 
 
 def test_buffers_are_kept_and_outside_replacements_taken_over():

@@ -50,8 +50,9 @@ def test_contact_goes_round_the_period_unchanged(order):
     a periodic tube comes back unchanged to round-off: every particle where it started."""
     start = build_case(resolve(parse_toml(PERIODIC_1D.format(t_end=1.0, order=order)))).initial_particles()
     p = run(PERIODIC_1D.format(t_end=1.0, order=order))
-    np.testing.assert_allclose(p.x[:, 0], start.x[:, 0], atol=1e-9)
-    np.testing.assert_allclose(p.rho, start.rho, rtol=1e-12)
+    back = np.argsort(p.pid)  # the runner re-sorts the particles into cell order on the way
+    np.testing.assert_allclose(p.x[back, 0], start.x[:, 0], atol=1e-9)
+    np.testing.assert_allclose(p.rho[back], start.rho, rtol=1e-12)
     np.testing.assert_allclose(p.p, 1.0, rtol=1e-12)
 
 

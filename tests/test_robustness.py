@@ -15,6 +15,9 @@ import pytest
 from gsph_cli.cli import main
 from gsph_cli.core.stepper import GodunovStepper
 from gsph_cli.output import read_snapshot
+from tests.conftest import DECKS
+
+IMPACT_DECK = DECKS / "impact_gsph.toml"
 
 
 def _last_snapshot(out):
@@ -179,3 +182,40 @@ def test_rate_time_step_bound():
     a = np.linalg.norm(v_new - v_old, axis=1) / 0.1
     expected = 0.25 * min(np.min(np.sqrt(h / a)), np.min(rho / np.abs(drho)))
     assert rate_time_step(n, h, v_new, v_old, 0.1, rho, drho, 0.25) == pytest.approx(expected, rel=1e-14)
+
+
+def _impact_run(out, reorder_every, monkeypatch, extra=()):
+    """The 2D impact at 1 mm spacing for 36 steps, a snapshot every 6: the disc crosses cell
+    rows, so the cell order changes from one re-sort to the next."""
+    monkeypatch.setattr("gsph_cli.runner.simulation.REORDER_EVERY", reorder_every)
+    args = ["run", "--quiet", "--set", "bodies.*.spacing=1e-3", "--set", "case.t_end=1.35e-6",
+            "--set", "output.every=0", "--set", "output.every_steps=6", "--out", str(out), *extra,
+            str(IMPACT_DECK)]
+    assert main(args) == 0
+    return sorted(out.glob("snap_*.h5"))
+
+
+def test_reorder_mid_run_restarts_bitwise_and_changes_only_round_off(tmp_path, monkeypatch):
+    """The runner re-sorts the particles into cell order every REORDER_EVERY steps. A restart
+    from a snapshot between two re-sorts keeps the snapshot's order and re-sorts at the same
+    steps, so it repeats the uninterrupted run bit for bit; and the re-sorts change the
+    physics only by round-off (the sort is stable: within a cell the order is kept, and so
+    is the order of each gather's sum, except where a cell gathers particles from cells
+    that were apart)."""
+    monkeypatch.chdir(tmp_path)
+    full = _impact_run(tmp_path / "full", 4, monkeypatch)
+    first, last = read_snapshot(full[0]), read_snapshot(full[-1])
+    assert last["step"] >= 30
+    assert not np.array_equal(first["fields"]["particle_id"], last["fields"]["particle_id"])  # re-sorted
+    middle = next(f for f in full if read_snapshot(f)["step"] == 6)  # 2 steps after a re-sort
+    shutil.copytree(tmp_path / "full", tmp_path / "part")
+    _impact_run(tmp_path / "part", 4, monkeypatch, ["--restart", str(tmp_path / "part" / middle.name)])
+    again = _last_snapshot(tmp_path / "part")
+    for name, value in _fields(last).items():
+        np.testing.assert_array_equal(value, _fields(again)[name], err_msg=name)
+    never = read_snapshot(_impact_run(tmp_path / "never", 10**9, monkeypatch)[-1])
+    assert never["step"] == last["step"]
+    a, b = np.argsort(last["fields"]["particle_id"]), np.argsort(never["fields"]["particle_id"])
+    for name, value in _fields(last).items():
+        ref = _fields(never)[name][b]
+        np.testing.assert_allclose(value[a], ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max(), err_msg=name)

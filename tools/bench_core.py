@@ -14,7 +14,10 @@ from both ends, as the gathers visit it); the share of the step in each stage; p
 memory per particle while stepping (peak RSS above the interpreter with the compiled
 code loaded, particle state included); threads. "output" is one snapshot of every
 format, timed, at the deck's snapshot cadence (snapshots per step = (t_end / every) /
-(t_end / dt)), as a share of step + output time. Then the JIT figures: a fresh process
+(t_end / dt)), as a share of step + output time. Then the hardware's own ceiling (a
+compute-bound loop and a streaming triad on 1 thread and on all); the scaling of the 80k
+2D row, from --repeat interleaved 1-thread / all-thread runs (medians and ranges: the
+host's other tenants move any single run by up to +-15%); the JIT figures: a fresh process
 with an empty cache (NUMBA_CACHE_DIR pointed at an empty folder) and a warm one, each to
 its first step of the 2D strength deck; and the issue's targets, checked.
 
@@ -181,9 +184,53 @@ def run_jit_probe(spec: dict) -> dict:
     return {"import": imported, "compile": compile_s, "to_first_step": to_first_step}
 
 
+def run_ceiling_probe(spec: dict) -> dict:
+    """What 2 threads can gain on this machine at all: a compute-bound loop (a dependent
+    chain of multiplies and a division per element, no memory traffic) and a streaming
+    triad (memory bandwidth), each timed on 1 thread and on all of them, best of 3."""
+    import numba
+    import numpy as np
+    from numba import njit, prange
+
+    import gsph_cli  # noqa: F401  (its OpenMP settings, as in a run)
+
+    @njit(parallel=True)
+    def compute(out, iters):
+        for i in prange(out.shape[0]):
+            x = i * 1e-6
+            for _ in range(iters):
+                x = x * 0.999999 + 1e-7 / (1.0 + x * x)
+            out[i] = x
+
+    @njit(parallel=True)
+    def triad(a, b, c):
+        for i in prange(a.shape[0]):
+            a[i] = b[i] + 1.5 * c[i]
+
+    out = np.empty(100_000)
+    a, b, c = np.zeros(8_000_000), np.ones(8_000_000), np.ones(8_000_000)
+    result = {}
+    for threads in (1, spec["threads"] or numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        compute(out[:10], 10)
+        triad(a, b, c)
+        best_c = best_t = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            compute(out, 1000)
+            t1 = time.perf_counter()
+            triad(a, b, c)
+            t2 = time.perf_counter()
+            best_c, best_t = min(best_c, t1 - t0), min(best_t, t2 - t1)
+        result[str(threads)] = {"compute": best_c, "triad": best_t, "triad_gb_s": 3 * a.nbytes / best_t / 1e9}
+    return result
+
+
 def child(argv: list[str]) -> None:
     spec = json.loads(argv[0])
-    out = run_jit_probe(spec) if spec.get("probe") else run_problem(spec)
+    probe = spec.get("probe")
+    out = run_jit_probe(spec) if probe == "jit" else run_ceiling_probe(spec) if probe == "ceiling" else \
+        run_problem(spec)
     print("RESULT " + json.dumps(out), flush=True)
 
 
@@ -213,7 +260,9 @@ def main() -> None:
     ap.add_argument("--max-particles", type=float, default=float("inf"), help="skip larger sizes")
     ap.add_argument("--steps", type=int, default=0, help="steps per row (default: ~4e6 particle-steps)")
     ap.add_argument("--no-jit", action="store_true", help="skip the cold/warm compile probes")
-    ap.add_argument("--no-scaling", action="store_true", help="skip the 1-thread run of the 80k 2D row")
+    ap.add_argument("--no-scaling", action="store_true", help="skip the 1-thread runs of the 80k 2D row")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="1-thread / all-thread pairs of the 80k 2D row for the scaling figures (default 3)")
     ap.add_argument("--json", type=Path, help="also write the results here")
     args = ap.parse_args()
     t_bench = time.time()
@@ -233,26 +282,34 @@ def main() -> None:
             rows.append((key, label, res))
             print(f"  {label:24s} n={res['n']:>7d} {res['n'] * res['steps'] / res['wall']:.3g} particle-steps/s",
                   file=sys.stderr, flush=True)
+    # Scaling: the 80k 2D row again on 1 thread and on all, interleaved, `repeat` times (the
+    # host's other tenants move a single figure by +-15%); medians and ranges are reported.
     scaling = None
     if not args.quick and not args.no_scaling and "2d-o1" in args.rows and cores > 1:
-        spec = {"deck": str(DECK_2D), "overrides": ["bodies.*.spacing=0.05e-3"], "threads": 1,
-                "warm_steps": 2, "steps": args.steps or steps_for(80_000, False)}
-        one = spawn(spec)
         many = next((r for k, _, r in rows if k == "2d-o1" and abs(r["n"] - 77e3) < 10e3), None)
         if many is not None:
-            scaling = (one, many)
+            spec = {"deck": str(DECK_2D), "overrides": ["bodies.*.spacing=0.05e-3"], "warm_steps": 2,
+                    "steps": args.steps or steps_for(80_000, False)}
+            ones, alls = [], [many]
+            for k in range(args.repeat):
+                ones.append(spawn(dict(spec, threads=1)))
+                if k < args.repeat - 1:
+                    alls.append(spawn(dict(spec, threads=args.threads)))
+            scaling = (ones, alls)
+    ceiling = None if args.quick or cores < 2 else spawn({"probe": "ceiling", "threads": args.threads})
     jit = None
     if not args.no_jit:
         with tempfile.TemporaryDirectory() as cache:
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            probe = {"probe": True, "threads": args.threads}
+            probe = {"probe": "jit", "threads": args.threads}
             cold = spawn(probe, env)
             warm = spawn(probe, env)
         jit = (cold, warm)
 
     layer = rows[0][2]["layer"] if rows else "?"
     print(f"\ngsph core benchmark: {cores} cores, threading layer {layer} "
-          f"(OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'passive (gsph default)')}); "
+          f"(OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'PASSIVE')}, GOMP_SPINCOUNT "
+          f"{os.environ.get('GOMP_SPINCOUNT', '30000')}: the gsph defaults unless set); "
           f"load average before/after {os.getloadavg()[0]:.2f}")
     head = ["problem", "N", "steps", "ms/step", "p-steps/s", "pairs/s", "ns/p-step",
             *[s[:5] for s in STAGES], "B/part", "thr"]
@@ -275,12 +332,25 @@ def main() -> None:
           " updates, ghosts, other = dt and Python; output = one snapshot of every format at the deck's\n"
           " cadence. pairs = neighbour-list entries. B/part = peak bytes per particle.)")
     checks = []
+    rate = lambda r: r["n"] * r["steps"] / r["wall"]  # noqa: E731
+    median = lambda values: sorted(values)[len(values) // 2]  # noqa: E731
+    if ceiling:
+        one, many = ceiling["1"], ceiling[max(ceiling, key=int)]
+        print(f"\nhardware ceiling, {max(ceiling, key=int)} threads against 1: compute-bound loop "
+              f"{one['compute'] / many['compute']:.2f}x, streaming triad {one['triad'] / many['triad']:.2f}x "
+              f"({one['triad_gb_s']:.1f} -> {many['triad_gb_s']:.1f} GB/s)")
+    rate80 = None
     if scaling:
-        one, many = scaling
-        speedup = (one["wall"] / one["steps"]) / (many["wall"] / many["steps"])
-        print(f"\nscaling, 2D order 1 at {many['n']} particles: 1 thread {one['n'] * one['steps'] / one['wall']:.3g}"
-              f" p-steps/s, {many['threads']} threads {many['n'] * many['steps'] / many['wall']:.3g}: {speedup:.2f}x")
-        checks.append((f"{many['threads']} threads >= 1.7x faster than 1", speedup >= 1.7, f"{speedup:.2f}x"))
+        ones, alls = scaling
+        r1, rn = [rate(r) for r in ones], [rate(r) for r in alls]
+        speedup = median(rn) / median(r1)
+        rate80 = median(rn)
+        print(f"scaling, 2D order 1 at {alls[0]['n']} particles ({len(r1)} interleaved runs each): "
+              f"1 thread {median(r1):.3g} p-steps/s ({min(r1):.3g}-{max(r1):.3g}), {alls[0]['threads']} threads "
+              f"{median(rn):.3g} ({min(rn):.3g}-{max(rn):.3g}): {speedup:.2f}x (medians; "
+              f"{min(rn) / max(r1):.2f}-{max(rn) / min(r1):.2f}x over the ranges)")
+        checks.append((f"{alls[0]['threads']} threads >= 1.7x faster than 1 (medians)", speedup >= 1.7,
+                       f"{speedup:.2f}x"))
     if jit:
         cold, warm = jit
         print(f"JIT, 2D strength deck: cold (empty cache) compile {cold['compile']:.1f} s, first step after "
@@ -292,8 +362,8 @@ def main() -> None:
     near = lambda target: min(o1, key=lambda t: abs(t[0] - target))[1] if o1 else None  # noqa: E731
     if o1 and not args.quick:
         r80 = near(80e3)
-        rate = r80["n"] * r80["steps"] / r80["wall"]
-        checks.append((f"2D order 1 at {r80['n']}: >= 1.0e6 p-steps/s", rate >= 1e6, f"{rate:.3g}"))
+        rate_80 = rate80 if rate80 is not None else rate(r80)
+        checks.append((f"2D order 1 at {r80['n']}: >= 1.0e6 p-steps/s", rate_80 >= 1e6, f"{rate_80:.3g}"))
         checks.append((f"2D order 1 at {r80['n']}: < 2 kB/particle", r80["peak_bytes_per_particle"] < 2048,
                        f"{r80['peak_bytes_per_particle']:.0f} B"))
         small, large = near(20e3), near(320e3)
@@ -304,8 +374,7 @@ def main() -> None:
     three = [r for k, _, r in rows if k == "3d-o1"]
     if three and not args.quick:
         r3 = max(three, key=lambda r: r["n"])
-        rate = r3["n"] * r3["steps"] / r3["wall"]
-        checks.append((f"3D order 1 at {r3['n']}: >= 0.25e6 p-steps/s", rate >= 0.25e6, f"{rate:.3g}"))
+        checks.append((f"3D order 1 at {r3['n']}: >= 0.25e6 p-steps/s", rate(r3) >= 0.25e6, f"{rate(r3):.3g}"))
     if checks:
         print("\ntargets (issue 7):")
         for what, ok, value in checks:
@@ -315,7 +384,7 @@ def main() -> None:
     print(f"\n(benchmark wall time {time.time() - t_bench:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps({"rows": [{"problem": l, **r} for _, l, r in rows],
-                                         "scaling": scaling, "jit": jit}, indent=1))
+                                         "scaling": scaling, "ceiling": ceiling, "jit": jit}, indent=1))
 
 
 if __name__ == "__main__":

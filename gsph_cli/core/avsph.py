@@ -168,8 +168,8 @@ class ArtificialViscosityStepper(GodunovStepper):
     Shares the GSPH stepper's buffers, ghosts and neighbour search; `v_old` and `drho_dt`
     keep the meaning the runner's time-step bound reads (v^n, and the last density rate)."""
 
-    def __init__(self, particles, materials, scheme, boundaries=None, alpha=1.0, beta=1.0):
-        super().__init__(particles, materials, scheme, boundaries)
+    def __init__(self, particles, materials, scheme, boundaries=None, alpha=1.0, beta=1.0, reorder=True):
+        super().__init__(particles, materials, scheme, boundaries, reorder)
         self.alpha, self.beta = float(alpha), float(beta)
         n, d = particles.n, particles.dimension
         self.start = {name: np.zeros((n,) + shape) for name, shape in

@@ -26,10 +26,10 @@ from gsph_cli.physics.strength import deviatoric_stress_rate, flow_stress, radia
 _BLOCK = 256
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def volumes(rows, m, rho, vol):
     """V_j = m_j / rho_j, once per row (ghosts included) instead of once per pair."""
-    for j in range(rows):
+    for j in prange(rows):
         vol[j] = m[j] / rho[j]
 
 

@@ -37,35 +37,36 @@ GEO_N = 2
 
 
 @njit(cache=True)
-def cell_keys(x, h, n, kappa, keys):
-    """keys[i] = linear key of the cell of i, for cells of size kappa * max h (coordinates
-    shifted by one so that every probed neighbour cell has coordinates >= 0). Returns the
-    grid: cell counts per axis, padded with 1 to three axes."""
+def _bounds(x, h, n):
+    """max h and the bounding box (lower corner, upper corner) of the first n rows."""
     d = x.shape[1]
     hmax = h[0]
-    lo0 = hi0 = x[0, 0]
-    lo1 = hi1 = x[0, 1] if d > 1 else 0.0
-    lo2 = hi2 = x[0, 2] if d > 2 else 0.0
+    lo = x[0].copy()
+    hi = x[0].copy()
     for i in range(1, n):
         hmax = max(hmax, h[i])
-        lo0 = min(lo0, x[i, 0])
-        hi0 = max(hi0, x[i, 0])
-        if d > 1:
-            lo1 = min(lo1, x[i, 1])
-            hi1 = max(hi1, x[i, 1])
-        if d > 2:
-            lo2 = min(lo2, x[i, 2])
-            hi2 = max(hi2, x[i, 2])
+        for a in range(d):
+            lo[a] = min(lo[a], x[i, a])
+            hi[a] = max(hi[a], x[i, a])
+    return hmax, lo, hi
+
+
+@njit(cache=True, parallel=True)
+def cell_keys(x, h, n, kappa, keys):
+    """keys[i] = linear key (axis 0 fastest) of the cell of i, for cells of size kappa * max h,
+    coordinates shifted by one so that every probed neighbour cell has coordinates >= 0.
+    Returns the cell counts along axes 0 and 1 (1 for an axis the run lacks): key strides."""
+    d = x.shape[1]
+    hmax, lo, hi = _bounds(x, h, n)
     cell = kappa * hmax
-    n0 = int(np.floor((hi0 - lo0) / cell)) + 3
-    n1 = int(np.floor((hi1 - lo1) / cell)) + 3 if d > 1 else 1
-    n2 = int(np.floor((hi2 - lo2) / cell)) + 3 if d > 2 else 1
-    for i in range(n):
-        c0 = int(np.floor((x[i, 0] - lo0) / cell)) + 1
-        c1 = int(np.floor((x[i, 1] - lo1) / cell)) + 1 if d > 1 else 0
-        c2 = int(np.floor((x[i, 2] - lo2) / cell)) + 1 if d > 2 else 0
+    n0 = int(np.floor((hi[0] - lo[0]) / cell)) + 3
+    n1 = int(np.floor((hi[1] - lo[1]) / cell)) + 3 if d > 1 else 1
+    for i in prange(n):
+        c0 = int(np.floor((x[i, 0] - lo[0]) / cell)) + 1
+        c1 = int(np.floor((x[i, 1] - lo[1]) / cell)) + 1 if d > 1 else 0
+        c2 = int(np.floor((x[i, 2] - lo[2]) / cell)) + 1 if d > 2 else 0
         keys[i] = (c2 * n1 + c1) * n0 + c0
-    return n0, n1, n2
+    return n0, n1
 
 
 @njit(cache=True, inline="always")
@@ -132,20 +133,19 @@ def _find_cell(key, table_key, table_cell, mask):
 
 
 @njit(cache=True, parallel=True)
-def cell_stencils(n_cells, cell_key, n0, n1, n2, d, table_key, table_cell, stencil):
-    """stencil[c, o]: the cell at offset o (axis 0 fastest) around cell c, or -1 if empty."""
+def cell_stencils(n_cells, cell_key, n0, n1, d, table_key, table_cell, stencil):
+    """stencil[c, o]: the cell at offset o (axis 0 fastest) around cell c, or -1 if empty. The
+    grid's padding keeps every probed cell's coordinates in range, so the neighbour at offset
+    (o0, o1, o2) has key + (o2 n1 + o1) n0 + o0: no key is split into coordinates."""
     mask = table_key.shape[0] - 1
     for c in prange(n_cells):
         key = cell_key[c]
-        c0 = key % n0
-        c1 = (key // n0) % n1
-        c2 = key // (n0 * n1)
         o = 0
         for o2 in range(-1 if d > 2 else 0, 2 if d > 2 else 1):
             for o1 in range(-1 if d > 1 else 0, 2 if d > 1 else 1):
+                row = key + (o2 * n1 + o1) * n0
                 for o0 in range(-1, 2):
-                    probe = ((c2 + o2) * n1 + (c1 + o1)) * n0 + (c0 + o0)
-                    stencil[c, o] = _find_cell(probe, table_key, table_cell, mask)
+                    stencil[c, o] = _find_cell(row + o0, table_key, table_cell, mask)
                     o += 1
 
 
@@ -325,7 +325,7 @@ class NeighbourSearch:
         self.xh = _grown(self.xh, n_all)
         self.cell_key = _grown(self.cell_key, n_all)
         self.cell_first = _grown(self.cell_first, n_all + 1)
-        n0, n1, n2 = cell_keys(x, h, n_all, self.kappa, self.keys)
+        n0, n1 = cell_keys(x, h, n_all, self.kappa, self.keys)
         if self.table_key.shape[0] < n_all // 2:  # cells hold several particles: load < 1/2
             size = 1 << max(4, int(n_all // 2).bit_length())
             self.table_key = np.empty(size, dtype=np.int64)
@@ -339,7 +339,7 @@ class NeighbourSearch:
             self.table_cell = np.empty_like(self.table_key)
         sorted_candidates(n_all, x, h, self.order, self.xh)
         self.stencil = _grown(self.stencil, n_cells)
-        cell_stencils(n_cells, self.cell_key, n0, n1, n2, self.d, self.table_key, self.table_cell, self.stencil)
+        cell_stencils(n_cells, self.cell_key, n0, n1, self.d, self.table_key, self.table_cell, self.stencil)
 
         cap = self.cap
         self.first = _grown(self.first, n_query)

@@ -10,12 +10,12 @@ and the Particles fields are views of their first n rows, so stepping needs no
 copies in or out. A field replaced from outside (``p.x = ...``) is taken over at
 the next step.
 
-Particles are put in cell order when the stepper is made (``reorder``), so that
-neighbours are close in memory; ``pid`` keeps each particle's identity. They are not
-reordered during a run: measured on the 2D Taylor bar (19k particles, 40 us, 5,900
-steps) a fresh reorder at the end changed the step time by 1%, within noise: the bar
-flows little. (The neighbour fill now reads its candidates from a cell-ordered copy,
-which takes part of what a reorder would buy.)
+Particles are put in cell order (``reorder``) when the stepper is made and every
+REORDER_EVERY steps after (the runner calls it), so that neighbours stay close in memory
+as the flow mixes them; ``pid`` keeps each particle's identity. Measured at the end of
+the 2D impact (decks/impact_gsph.toml, 15.9k particles at 8 us): 21.5 ms a step in the
+order of the start, 18.6 ms re-sorted; a random order costs 2.2x on the 77k Taylor bar.
+A re-sort costs about a step's neighbour search, so every 100 steps it is lost in noise.
 """
 
 import time
@@ -32,6 +32,8 @@ from gsph_cli.core.neighbours import NeighbourSearch, cell_keys, pair_geometry
 from gsph_cli.core.state import MaterialTable, Particles
 from gsph_cli.physics.kernels import support_radius
 
+
+REORDER_EVERY = 100  # steps between re-sorts into cell order
 
 # Particle fields read at a neighbour j, and so given ghost rows; how a ghost gets them.
 _EXTENDED = {"x": "position", "v": "vector", "tau": "deviator", "rho": "scalar", "p": "scalar", "c": "scalar",
@@ -66,10 +68,12 @@ class GodunovStepper:
 
     The hydrodynamic stage always runs; the deviatoric stage only when some
     material has strength, and the predicted positions of eq (29) only when the
-    deviatoric kernel differs from the hydrodynamic one."""
+    deviatoric kernel differs from the hydrodynamic one. The particles are put in cell
+    order first, unless `reorder` is False (a restart keeps its snapshot's order, so that
+    it repeats the uninterrupted run bit for bit)."""
 
     def __init__(self, particles: Particles, materials: MaterialTable, scheme: SchemeConfig,
-                 boundaries: Boundaries | None = None):
+                 boundaries: Boundaries | None = None, reorder: bool = True):
         self.p = particles
         self.boundaries = boundaries if boundaries is not None and boundaries.active else None
         self.materials = materials
@@ -105,7 +109,8 @@ class GodunovStepper:
         self._bind()
         self.times = StageTimes()
         self.pair_count = 0  # neighbour entries of the last step
-        self.reorder()
+        if reorder:
+            self.reorder()
 
     # -- arrays ---------------------------------------------------------------------
 

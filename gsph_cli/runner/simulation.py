@@ -17,7 +17,7 @@ from gsph_cli import __version__
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
-from gsph_cli.core.stepper import GodunovStepper
+from gsph_cli.core.stepper import REORDER_EVERY, GodunovStepper
 from gsph_cli.core.timestep import rate_time_step
 from gsph_cli.deck import resolved_deck_text
 from gsph_cli.output import Field, SnapshotSeries
@@ -187,7 +187,7 @@ class Simulation:
         t0 = time.perf_counter()
         self.restart = restart
         self.particles = restart.particles if restart else case.initial_particles()
-        self.stepper = case.stepper(self.particles)
+        self.stepper = case.stepper(self.particles, reorder=restart is None)
         self.stepper.refresh_eos()
         self.t = restart.time if restart else 0.0
         self.steps = restart.step if restart else 0
@@ -380,6 +380,8 @@ class Simulation:
                 rate_bound = self._rate_bound(self.stepper, dt)
                 self.t = target if self.t + dt >= target else self.t + dt
                 self.steps += 1
+                if self.steps % REORDER_EVERY == 0:  # a restart from this step's snapshot resumes in this order
+                    self.stepper.reorder()
                 self.history.record(self.t, self.steps, dt, self.particles)
                 at_time = self.t >= next_time
                 if at_time:
