@@ -14,5 +14,11 @@ import os
 # its threads, so they are set here, before any module of the package imports Numba.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 os.environ.setdefault("GOMP_SPINCOUNT", "30000")
+# NumPy's OpenBLAS starts a thread per core at its first threaded call, and those threads
+# busy-wait between calls, taking the cores from Numba's: one np.dot per step in the run
+# loop made a 2-thread impact run 2-3x slower (5.4 s -> 11-17 s for 465 steps). The
+# package's numerics do not use BLAS; the loop calls none, and this keeps any from
+# spawning threads (read when NumPy loads, so only if gsph is imported first).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"

@@ -15,9 +15,11 @@ memory per particle while stepping (peak RSS above the interpreter with the comp
 code loaded, particle state included); threads. "output" is one snapshot of every
 format, timed, at the deck's snapshot cadence (snapshots per step = (t_end / every) /
 (t_end / dt)), as a share of step + output time. Then the hardware's own ceiling (a
-compute-bound loop and a streaming triad on 1 thread and on all); the scaling of the 80k
-2D row, from --repeat interleaved 1-thread / all-thread runs (medians and ranges: the
-host's other tenants move any single run by up to +-15%); the JIT figures: a fresh process
+compute-bound loop and a streaming triad on 1 thread and on all); the 80k 2D row through
+the run loop of `gsph run` (guard, rollback copy, history; nothing written); the scaling
+of the 80k 2D row, from --repeat interleaved 1-thread / all-thread runs (medians and
+ranges: the host's other tenants move any single run by up to +-15%); the JIT figures: a
+fresh process
 with an empty cache (NUMBA_CACHE_DIR pointed at an empty folder) and a warm one, each to
 its first step of the 2D strength deck; and the issue's targets, checked.
 
@@ -86,7 +88,6 @@ def run_problem(spec: dict) -> dict:
     import numba
     import numpy as np
 
-    # gsph first: it sets the OpenMP wait policy, read when Numba starts its threads.
     from gsph_cli.case import build_case
     from gsph_cli.core.state import Particles
     from gsph_cli.deck import load_deck
@@ -184,6 +185,29 @@ def run_jit_probe(spec: dict) -> dict:
     return {"import": imported, "compile": compile_s, "to_first_step": to_first_step}
 
 
+def run_through_runner(spec: dict) -> dict:
+    """The same problem through the run loop of `gsph run` (Simulation, nothing written): the
+    stepper plus the guard's scan, the rollback copy, the history row and the rate bound of
+    every step. The bare-stepper rows cannot see what the loop adds. Three times the steps of
+    a row, since this includes the first step, which sizes the neighbour lists."""
+    import numba
+
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import load_deck
+    from gsph_cli.runner.simulation import Simulation
+
+    if spec["threads"]:
+        numba.set_num_threads(spec["threads"])
+    case = build_case(load_deck(Path(spec["deck"]), spec["overrides"]))
+    probe = case.stepper(case.initial_particles())
+    probe.refresh_eos()
+    t_end = probe.stable_dt() * spec["steps"]
+    case = build_case(load_deck(Path(spec["deck"]), [*spec["overrides"], f"case.t_end={t_end!r}"]))
+    result = Simulation(case, None).run()
+    return {"n": result.particles, "steps": result.steps_taken, "wall": result.wall["stepping"],
+            "threads": numba.get_num_threads()}
+
+
 def run_ceiling_probe(spec: dict) -> dict:
     """What 2 threads can gain on this machine at all: a compute-bound loop (a dependent
     chain of multiplies and a division per element, no memory traffic) and a streaming
@@ -191,8 +215,6 @@ def run_ceiling_probe(spec: dict) -> dict:
     import numba
     import numpy as np
     from numba import njit, prange
-
-    import gsph_cli  # noqa: F401  (its OpenMP settings, as in a run)
 
     @njit(parallel=True)
     def compute(out, iters):
@@ -227,10 +249,12 @@ def run_ceiling_probe(spec: dict) -> dict:
 
 
 def child(argv: list[str]) -> None:
+    import gsph_cli  # noqa: F401  (first, as in `gsph run`: its thread settings precede NumPy and Numba)
+
     spec = json.loads(argv[0])
     probe = spec.get("probe")
-    out = run_jit_probe(spec) if probe == "jit" else run_ceiling_probe(spec) if probe == "ceiling" else \
-        run_problem(spec)
+    run = {"jit": run_jit_probe, "ceiling": run_ceiling_probe, "runner": run_through_runner}.get(probe, run_problem)
+    out = run(spec)
     print("RESULT " + json.dumps(out), flush=True)
 
 
@@ -296,6 +320,11 @@ def main() -> None:
                 if k < args.repeat - 1:
                     alls.append(spawn(dict(spec, threads=args.threads)))
             scaling = (ones, alls)
+    runner = None
+    if not args.quick and "2d-o1" in args.rows and any(k == "2d-o1" and abs(r["n"] - 77e3) < 10e3
+                                                        for k, _, r in rows):
+        runner = spawn({"probe": "runner", "deck": str(DECK_2D), "overrides": ["bodies.*.spacing=0.05e-3"],
+                        "threads": args.threads, "steps": 3 * (args.steps or steps_for(80_000, False))})
     ceiling = None if args.quick or cores < 2 else spawn({"probe": "ceiling", "threads": args.threads})
     jit = None
     if not args.no_jit:
@@ -351,6 +380,12 @@ def main() -> None:
               f"{min(rn) / max(r1):.2f}-{max(rn) / min(r1):.2f}x over the ranges)")
         checks.append((f"{alls[0]['threads']} threads >= 1.7x faster than 1 (medians)", speedup >= 1.7,
                        f"{speedup:.2f}x"))
+    if runner:
+        bare = rate80 if rate80 is not None else next(rate(r) for k, _, r in rows if k == "2d-o1"
+                                                      and r["n"] == runner["n"])
+        print(f"through the run loop (guard, rollback copy, history, rate bound; nothing written), 2D order 1 at "
+              f"{runner['n']}: {rate(runner):.3g} p-steps/s, {100 * (rate(runner) / bare - 1):+.0f}% against the "
+              f"bare stepper")
     if jit:
         cold, warm = jit
         print(f"JIT, 2D strength deck: cold (empty cache) compile {cold['compile']:.1f} s, first step after "
@@ -384,7 +419,8 @@ def main() -> None:
     print(f"\n(benchmark wall time {time.time() - t_bench:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps({"rows": [{"problem": l, **r} for _, l, r in rows],
-                                         "scaling": scaling, "ceiling": ceiling, "jit": jit}, indent=1))
+                                         "scaling": scaling, "runner": runner, "ceiling": ceiling, "jit": jit},
+                                        indent=1))
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ gathered with numpy, off the hot path.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from gsph_cli.physics.eos import IDEAL_GAS
 
@@ -38,31 +38,40 @@ def _finite_rows(a, i):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
+    """The first check particle i fails, or OK."""
+    if not (_finite_rows(x, i) and _finite_rows(v, i) and math.isfinite(rho[i]) and math.isfinite(e[i])
+            and math.isfinite(h[i]) and math.isfinite(p[i])):
+        return NOT_FINITE
+    for a in range(3):
+        for b in range(3):
+            if not math.isfinite(tau[i, a, b]):
+                return NOT_FINITE
+    if rho[i] <= 0.0:
+        return DENSITY
+    if h[i] <= 0.0:
+        return SMOOTHING_LENGTH
+    if e[i] < 0.0 and mat_eos[mat[i]] == IDEAL_GAS:
+        return INTERNAL_ENERGY
+    for a in range(domain_lo.shape[0]):
+        if x[i, a] < domain_lo[a] or x[i, a] > domain_hi[a]:
+            return DOMAIN
+    return OK
+
+
+@njit(cache=True, parallel=True)
 def scan_particles(n, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
-    """(check, particle) of the first failed check in particle order, or (OK, -1).
+    """(check, particle) of the first failing particle in particle order, or (OK, -1).
 
     domain_lo/hi: the declared domain, or empty arrays when there is none."""
-    has_domain = domain_lo.shape[0] > 0
-    for i in range(n):
-        if not (_finite_rows(x, i) and _finite_rows(v, i) and math.isfinite(rho[i]) and math.isfinite(e[i])
-                and math.isfinite(h[i]) and math.isfinite(p[i])):
-            return NOT_FINITE, i
-        for a in range(3):
-            for b in range(3):
-                if not math.isfinite(tau[i, a, b]):
-                    return NOT_FINITE, i
-        if rho[i] <= 0.0:
-            return DENSITY, i
-        if h[i] <= 0.0:
-            return SMOOTHING_LENGTH, i
-        if e[i] < 0.0 and mat_eos[mat[i]] == IDEAL_GAS:
-            return INTERNAL_ENERGY, i
-        if has_domain:
-            for a in range(x.shape[1]):
-                if x[i, a] < domain_lo[a] or x[i, a] > domain_hi[a]:
-                    return DOMAIN, i
-    return OK, -1
+    first = n
+    for i in prange(n):
+        if _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi) != OK:
+            first = min(first, i)
+    if first == n:
+        return OK, -1
+    return _check(first, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi), first
 
 
 def offending_particles(check: int, p, mat_eos, domain) -> np.ndarray:

@@ -137,7 +137,7 @@ class History:
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
         kinetic = 0.5 * float(np.sum(p.m * np.einsum("ij,ij->i", p.v, p.v)))
-        internal = float(np.dot(p.m, p.e))
+        internal = float(np.sum(p.m * p.e))  # not np.dot: BLAS threads (gsph_cli/__init__.py)
         self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min())))
 
     def csv(self) -> str:
