@@ -247,6 +247,24 @@ def test_sweep_on_a_dask_cluster_matches_the_local_run(sweep_file, tmp_path, cap
     assert json.loads((tmp_path / "dask_runs" / "gsph-o1_r1" / "point.json").read_text())["status"] == "completed"
 
 
+def test_no_point_starts_once_the_sweep_is_signalled(tmp_path):
+    """A signal that arrives between two points (no process running to pass it to) still
+    stops the sweep: the next point neither starts nor makes its folder."""
+    import signal
+
+    from gsph_cli.sweep import execute
+
+    task = {"name": "p", "folder": str(tmp_path / "p"), "deck": "unused.toml", "overrides": [],
+            "resolved_deck": {}, "metrics": {}}
+    execute.signal_running(signal.SIGTERM)
+    try:
+        assert execute.run_point(task)["status"] == "not started"
+        assert not (tmp_path / "p").exists()
+        assert execute._run_process(["true"], None) is None
+    finally:
+        execute._STOPPING.clear()
+
+
 def test_sigterm_stops_the_sweep_and_a_rerun_goes_on(sweep_file):
     """SIGTERM to the sweep: the running point saves and stops, no further point starts, exit
     143; the same command then runs only what is left."""

@@ -56,12 +56,16 @@ def run_point(task: dict) -> dict:
     done = finished(task)
     if done is not None:
         return {**done, "skipped": True}
+    if _STOPPING.is_set():  # the sweep was interrupted while this point waited its turn
+        return {"name": task["name"], "overrides": task["overrides"], "status": "not started"}
     folder = Path(task["folder"])
     folder.mkdir(parents=True, exist_ok=True)
     (folder / RESULT).unlink(missing_ok=True)
     t0 = time.perf_counter()
     with open(folder / LOG, "w") as log:
         returncode = _run_process(command(task), log)
+    if returncode is None:
+        return {"name": task["name"], "overrides": task["overrides"], "status": "not started"}
     elapsed = time.perf_counter() - t0
     row = {"name": task["name"], "overrides": task["overrides"], "exit_code": returncode,
            "process_seconds": elapsed}
@@ -86,14 +90,20 @@ def run_point(task: dict) -> dict:
 
 
 # The point processes running in this process, so that a signal to the sweep reaches them:
-# each then saves its state and exits (130/143) instead of running on as an orphan.
+# each then saves its state and exits (130/143) instead of running on as an orphan. Once
+# signalled, no further point starts: the flag is set and checked under the same lock as
+# the set of processes, so a point starting at that moment is either signalled or not begun.
 _RUNNING: set = set()
 _RUNNING_LOCK = threading.Lock()
+_STOPPING = threading.Event()
 
 
-def _run_process(cmd: list[str], log) -> int:
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+def _run_process(cmd: list[str], log) -> int | None:
+    """The point's exit code, or None if the sweep was stopped before it could start."""
     with _RUNNING_LOCK:
+        if _STOPPING.is_set():
+            return None
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
         _RUNNING.add(proc)
     try:
         return proc.wait()
@@ -104,6 +114,7 @@ def _run_process(cmd: list[str], log) -> int:
 
 def signal_running(signum: int) -> None:
     with _RUNNING_LOCK:
+        _STOPPING.set()
         for proc in _RUNNING:
             proc.send_signal(signum)
 
@@ -119,6 +130,7 @@ def run_local(tasks: list[dict], jobs: int, on_done) -> list[dict]:
     """Run tasks on this machine, jobs at a time (each point one thread); on_done(row) as
     each ends. Tasks should come largest first, so the long ones do not run last."""
     rows = []
+    _STOPPING.clear()  # a new sweep in this process
     pool = ThreadPoolExecutor(max_workers=max(1, jobs))
     try:
         for future in as_completed([pool.submit(run_point, t) for t in tasks]):
