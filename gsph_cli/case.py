@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gsph_cli.core.avsph import ArtificialViscosityStepper
 from gsph_cli.core.ghosts import Boundaries, Periodic
 from gsph_cli.core.hydro import RIEMANN_CODES
 from gsph_cli.core.state import MaterialTable, Particles
@@ -47,8 +48,6 @@ class Case:
         """A stepper of the deck's method for these particles, with its own ghost layers; it
         puts them in cell order unless `reorder` is False."""
         if self.method == "avsph":
-            from gsph_cli.core.avsph import ArtificialViscosityStepper
-
             return ArtificialViscosityStepper(particles, self.materials, self.scheme, self.boundaries(), *self.av,
                                               reorder=reorder)
         return GodunovStepper(particles, self.materials, self.scheme, self.boundaries(), reorder)

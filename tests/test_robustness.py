@@ -184,6 +184,30 @@ def test_rate_time_step_bound():
     assert rate_time_step(n, h, v_new, v_old, 0.1, rho, drho, 0.25) == pytest.approx(expected, rel=1e-14)
 
 
+def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
+    """The diagnosis of a collapsed step ranks particles by their own bounds: CFL h / (c_L + |v|)
+    with c_L = sqrt(c^2 + 4G/(3 rho)), and the rate bounds; their minimum is the run's step."""
+    from gsph_cli.core.integrate import cfl_time_step
+    from gsph_cli.core.timestep import particle_time_steps, rate_time_step
+
+    rng = np.random.default_rng(4)
+    n = 40
+    h, rho, c = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n), rng.uniform(1, 3, n)
+    mat, shear = rng.integers(0, 2, n).astype(np.int32), np.array([0.0, 5.0])
+    v_old, v_new = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
+    drho = rng.normal(size=n)
+    c_l = np.sqrt(c**2 + 4 * shear[mat] / (3 * rho))
+    cfl = 0.3 * h / (c_l + np.linalg.norm(v_new, axis=1))
+    rate = 0.25 * np.minimum(np.sqrt(h / (np.linalg.norm(v_new - v_old, axis=1) / 0.1)), rho / np.abs(drho))
+    out = np.empty(n)
+    particle_time_steps(n, h, c, v_new, rho, mat, shear, 0.3, v_old, 0.1, drho, 0.25, out)
+    np.testing.assert_allclose(out, np.minimum(cfl, rate), rtol=1e-14)
+    assert out.min() == min(cfl_time_step(n, h, c, v_new, rho, mat, shear, 0.3),
+                            rate_time_step(n, h, v_new, v_old, 0.1, rho, drho, 0.25))
+    particle_time_steps(n, h, c, v_new, rho, mat, shear, 0.3, v_old, 0.1, drho, 0.0, out)  # rate limit off
+    np.testing.assert_allclose(out, cfl, rtol=1e-14)
+
+
 def _impact_run(out, reorder_every, monkeypatch, extra=()):
     """The 2D impact at 1 mm spacing for 36 steps, a snapshot every 6: the disc crosses cell
     rows, so the cell order changes from one re-sort to the next."""

@@ -8,19 +8,23 @@ from gsph_cli.physics.eos import eos_pressure, eos_sound_speed
 from gsph_cli.physics.strength import longitudinal_wave_speed
 
 
+@njit(cache=True, inline="always")
+def cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl):
+    """CFL * h_i / (c_i + |v_i|) for one particle, with c the longitudinal wave speed
+    sqrt(c^2 + 4G / (3 rho)) for a material with strength; inf without a signal speed."""
+    speed2 = 0.0
+    for a in range(v.shape[1]):
+        speed2 += v[i, a] * v[i, a]
+    signal = longitudinal_wave_speed(rho[i], c[i], shear_modulus[mat[i]]) + math.sqrt(speed2)
+    return cfl * h[i] / signal if signal > 0.0 else math.inf
+
+
 @njit(cache=True, parallel=True)
 def cfl_time_step(n, h, c, v, rho, mat, shear_modulus, cfl):
-    """dt = CFL * min_i h_i / (c_i + |v_i|), with c the longitudinal wave speed
-    sqrt(c^2 + 4G / (3 rho)) for a material with strength."""
-    d = v.shape[1]
+    """dt = min_i cfl_limit(i): the CFL step."""
     dt = math.inf
     for i in prange(n):
-        speed2 = 0.0
-        for a in range(d):
-            speed2 += v[i, a] * v[i, a]
-        signal = longitudinal_wave_speed(rho[i], c[i], shear_modulus[mat[i]]) + math.sqrt(speed2)
-        if signal > 0.0:
-            dt = min(dt, cfl * h[i] / signal)
+        dt = min(dt, cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl))
     return dt
 
 

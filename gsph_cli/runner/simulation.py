@@ -18,7 +18,7 @@ from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
 from gsph_cli.core.stepper import REORDER_EVERY, GodunovStepper
-from gsph_cli.core.timestep import rate_time_step
+from gsph_cli.core.timestep import particle_time_steps, rate_time_step
 from gsph_cli.deck import resolved_deck_text
 from gsph_cli.output import Field, SnapshotSeries
 from gsph_cli.output.atomic import write_text_atomic
@@ -253,14 +253,9 @@ class Simulation:
         """The particles that hold the time step down, smallest first: each one's own CFL and
         rate bounds (as in the step; the rates are the last step's)."""
         p, st = self.particles, self.stepper
-        speed = np.sqrt(np.sum(p.v**2, axis=1))
-        c = np.sqrt(p.c**2 + 4.0 * self.case.materials.shear_modulus[p.mat] / (3.0 * p.rho))
-        own = self.case.scheme.cfl * p.h / (c + speed)
-        if self.case.rate_limit > 0.0 and self.dt > 0.0:
-            a = np.sqrt(np.sum((p.v - st.v_old) ** 2, axis=1)) / self.dt
-            with np.errstate(divide="ignore", invalid="ignore"):
-                rate = self.case.rate_limit * np.minimum(np.sqrt(p.h / a), p.rho / np.abs(st.drho_dt))
-            own = np.fmin(own, rate)
+        own = np.empty(p.n)
+        particle_time_steps(p.n, p.h, p.c, p.v, p.rho, p.mat, self.case.materials.shear_modulus, self.case.scheme.cfl,
+                            st.v_old, self.dt, st.drho_dt, self.case.rate_limit, own)
         return np.argsort(own)[:_DIAGNOSED]
 
     def _diagnose(self, check: int, first: int, dt: float, dt0: float) -> dict:
@@ -410,7 +405,6 @@ class Simulation:
             # Walls take momentum; everything else conserves it.
             "momentum_conserved": self.case.walls is None,
         }
-
         wall = dict(self.wall)
         wall["total"] = sum(wall.values())
         return RunResult(status, code, self.steps, self.t, self.particles.n, wall,
