@@ -106,6 +106,47 @@ def test_bad_observable_metrics_name_the_key(sweep_file, metrics, key, words):
     assert key in str(info.value) and words in str(info.value)
 
 
+@pytest.mark.parametrize("edit, key, words", [
+    (('name = "tiny"', 'name = "no spaces"'), "sweep.name", "must be letters"),
+    (('dir = "', 'dir = " "\n# "'), "sweep.dir", "must name a folder"),
+    (('set = { "output.formats" = ["hdf5"] }', 'set = 3'), "sweep.set", "must be a table"),
+    (('set = { "output.formats" = ["hdf5"] }', 'set = { "output.formats" = ["vtu"] }'), "output.formats",
+     'must include "hdf5"'),
+    (('set = { "output.formats" = ["hdf5"] }', 'set = { "output.formats" = ["hdf5"], "case.t_end" = 1979-05-27 }'),
+     "case.t_end", "point"),
+    (('refine = [0.5, 1]', 'refine = [1, 1.0000001]'), "axes", "would share the folder"),
+    (('window = [-0.4, 0.4]', 'window = [0.4]'), "metrics.window", "lower < upper"),
+    (('window = [-0.4, 0.4]', 'window = [0.4, -0.4]'), "metrics.window", "lower < upper"),
+    (('window = [-0.4, 0.4]', 'error = "e"'), "metrics.error", "must be one of"),
+    (('[axes.scheme]', '[axes.cfl]\nkey = 3\nvalues = [0.1]\n[axes.scheme]'), "axes.cfl.key", "must be a deck key"),
+    (('[axes.scheme]', '[axes.cfl]\nkey = "scheme.cfl"\nvalues = []\n[axes.scheme]'), "axes.cfl.values",
+     "non-empty array"),
+    (('[axes.scheme]', '[axes.cfl]\nkey = "scheme.cfl"\nvalues = [0.1]\nvalue = 2\n[axes.scheme]'),
+     "axes.cfl.value", "unknown key"),
+    (('[axes.scheme]', '[axes.empty]\n[axes.scheme]'), "axes.empty", "labelled overrides or key + values"),
+    (('kind = "riemann"\nwindow = [-0.4, 0.4]', 'kind = "observables"\nnames = []'), "metrics.names",
+     "at least one"),
+    (('kind = "riemann"\nwindow = [-0.4, 0.4]', 'kind = "observables"\nnames = ["bar_length"]'),
+     "metrics.reference", "needs a value for bar_length"),
+])
+def test_bad_sweep_files_exit_2_through_the_cli(sweep_file, capsys, edit, key, words):
+    """Through `gsph sweep --list`: exit 2, the key and the problem named, no traceback."""
+    text = sweep_file.read_text()
+    assert edit[0] in text
+    text = text.replace(*edit)
+    if key == "metrics.reference":  # one refinement: no finer run to compare with
+        text = text.replace("refine = [0.5, 1]", "refine = [1]")
+    sweep_file.write_text(text)
+    assert main(["sweep", str(sweep_file), "--list"]) == 2
+    err = capsys.readouterr().err
+    assert key in err and words in err and "Traceback" not in err
+
+
+def test_shipped_sweeps_load():
+    for path in sorted((DECKS / "sweeps").glob("*.toml")):
+        assert load_sweep(path).points, path
+
+
 @pytest.mark.parametrize("option, words", [(["--jobs", "0"], "--jobs must be at least 1"),
                                            (["--target-error", "-1"], "--target-error must be > 0")])
 def test_bad_sweep_options_exit_2(sweep_file, capsys, option, words):
@@ -149,6 +190,29 @@ def test_power_law_fit_recovers_the_order():
     h = np.array([0.04, 0.02, 0.01, 0.005])
     p, c = report.power_law(h, 3.0 * h**1.7)
     assert abs(p - 1.7) < 1e-12 and abs(c - 3.0) < 1e-10
+
+
+def test_cheapest_within_a_tolerance():
+    rows = [{"configuration": c, "spacing": 0.1, "cost_seconds": cost, "L1_rho": e}
+            for c, cost, e in (("a", 5.0, 0.01), ("b", 2.0, 0.02), ("c", 1.0, 0.2), ("d", 0.5, math.nan),
+                               ("e", None, 0.001), ("f", 3.0, 0.015))]
+    assert report.cheapest_within(rows, "L1_rho", 0.02)["configuration"] == "b"
+    assert report.cheapest_within(rows, "L1_rho", 0.016)["configuration"] == "f"
+    assert report.cheapest_within(rows, "L1_rho", 0.005) is None  # e reaches it, but has no cost
+
+
+def test_orders_of_an_observable_measured_against_its_finest_run():
+    """f(h) = f* + C h^p: errors against the finest run are C (h^p - h_f^p), not ~ h^p (order 1
+    at h = 0.4, 0.2 against 0.1 fits 1.58); the change between refinements is ~ h^p exactly."""
+    rows = [{"configuration": "a", "spacing": h, "cost_seconds": 1.0 / h, "bar_length": 20.0 + 3.0 * h ** 1.0}
+            for h in (0.4, 0.2, 0.1, 0.05)]
+    for r in rows:
+        r["bar_length_error"] = abs(r["bar_length"] - rows[-1]["bar_length"]) / rows[-1]["bar_length"] or math.nan
+    biased = report.convergence(rows, "bar_length_error")["a"]
+    assert biased["local_order"] > 1.5  # what fitting those errors would claim
+    fit = report.convergence(rows, "bar_length_error", values="bar_length")["a"]
+    assert abs(fit["order"] - 1.0) < 1e-12 and abs(fit["local_order"] - 1.0) < 1e-12
+    assert abs(fit["cost_order"] - 1.0) < 1e-12 and fit["points"] == 4
 
 
 def test_extrapolation_to_a_target():
@@ -199,7 +263,7 @@ def run_tiny(sweep_file, *extra):
     return main(["sweep", str(sweep_file), "--jobs", "2", *extra])
 
 
-def test_sweep_runs_scores_and_reports(sweep_file, capsys):
+def test_sweep_runs_scores_and_reports(sweep_file, tmp_path, capsys):
     assert run_tiny(sweep_file, "--target-error", "0.05") == 0
     out = capsys.readouterr().out
     runs = sweep_file.parent / "runs"
@@ -229,6 +293,20 @@ def test_sweep_runs_scores_and_reports(sweep_file, capsys):
     sweep_file.write_text(sweep_file.read_text().replace('{ kind = "avsph" }', '{ kind = "avsph", av_beta = 2.0 }'))
     assert run_tiny(sweep_file) == 0
     assert capsys.readouterr().out.count("finished earlier") == 2
+    # so is every point after an edit of the base deck: its overrides are the same, its deck is not
+    base = sweep_file.parent / "base.toml"
+    base.write_text(base.read_text().replace("t_end = 0.05", "t_end = 0.04"))
+    assert run_tiny(sweep_file) == 0
+    assert "finished earlier" not in capsys.readouterr().out
+    assert json.loads((runs / "gsph-o1_r1" / "summary.json").read_text())["time"] == pytest.approx(0.04)
+    # a run that cannot start is a failure, not scored by the summary.json of the run before it
+    from gsph_cli.sweep.execute import run_point, task_of
+
+    task = dict(task_of(load_sweep(sweep_file), load_sweep(sweep_file).points[1]), deck=str(tmp_path / "gone.toml"))
+    (runs / "gsph-o1_r1" / "point.json").unlink()
+    row = run_point(task)
+    assert row["status"] == "failed" and row["exit_code"] == 2 and "gone.toml" in row["message"]
+    assert not (runs / "gsph-o1_r1" / "summary.json").exists()
 
 
 def test_sweep_on_a_dask_cluster_matches_the_local_run(sweep_file, tmp_path, capsys):

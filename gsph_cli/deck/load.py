@@ -1,6 +1,7 @@
 """Reading a deck file, applying command-line overrides, writing the resolved deck."""
 
 import copy
+import datetime
 import json
 import tomllib
 from pathlib import Path
@@ -35,7 +36,11 @@ def toml_value(value) -> str:
     if isinstance(value, (int, float)):
         return repr(value)  # shortest text that reads back to the same float
     if isinstance(value, str):
-        return json.dumps(value)  # JSON's escapes are valid in a TOML basic string
+        # JSON's escapes are valid in a TOML basic string; characters outside the BMP stay
+        # as they are (JSON would write surrogate pairs, which TOML refuses), DEL escaped.
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, (datetime.date, datetime.time)):  # datetime is a date
+        return value.isoformat()
     if isinstance(value, list):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
     if isinstance(value, dict):

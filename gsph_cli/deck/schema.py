@@ -20,7 +20,7 @@ from gsph_cli.deck.spec import (
 from gsph_cli.physics.kernels import KERNEL_CODES
 
 
-def _folder(v):
+def folder(v):
     if not v.strip():
         return "must name a folder"
     if "\0" in v:
@@ -216,7 +216,7 @@ PERIODIC = Section(
 OUTPUT = Section(
     "Where and how often snapshots are written. The initial and final states are always written.",
     {
-        "dir": Value("str", "Output folder (relative to the working directory).", check=_folder,
+        "dir": Value("str", "Output folder (relative to the working directory).", check=folder,
                      default=Derived("out/<case.name>", lambda root, path: f"out/{root['case']['name']}")),
         "every": Value("float", "Simulated time between snapshots; 0 = off.", unit="s",
                        default=Derived("t_end / 10", lambda root, path: root["case"]["t_end"] / 10.0),

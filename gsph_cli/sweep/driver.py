@@ -8,7 +8,7 @@ from rich.table import Table
 
 from gsph_cli.output import OutputError, check_writable
 from gsph_cli.sweep import report
-from gsph_cli.sweep.execute import run_dask, run_local, signal_running, task_of
+from gsph_cli.sweep.execute import ClusterUnreachable, run_dask, run_local, signal_running, task_of
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130  # 143 after SIGTERM
 
@@ -50,6 +50,9 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
     previous = {s: signal.signal(s, interrupted) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         rows = run_dask(tasks, dask, on_done) if dask else run_local(tasks, jobs, on_done)
+    except ClusterUnreachable as exc:
+        err.print(f"error: --dask: {exc}")
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         err.print("sweep interrupted: finished points are kept; run the same command again to go on")
         return 128 + stop.get("signal", signal.SIGINT)
@@ -61,20 +64,21 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
     csv_path, png_path = sweep.dir / "sweep.csv", sweep.dir / "sweep.png"
     report.write_csv(table_rows, csv_path)
     console.print(report.table(sweep, table_rows))
-    column = sweep.error_column
-    fits = report.convergence(table_rows, column)
-    console.print(_orders_table(fits, column))
+    column, m = sweep.error_column, sweep.metrics
+    self_referenced = m["kind"] == "observables" and m["error"] not in m["reference"]
+    fits = report.convergence(table_rows, column, m["error"] if self_referenced else None)
+    console.print(_orders_table(fits, m["error"] if self_referenced else column, self_referenced))
     report.plot(sweep, table_rows, fits, png_path)
     console.print(f"results: {csv_path}; plot: {png_path}")
     if target is not None:
-        m = sweep.metrics
-        self_referenced = m["kind"] == "observables" and m["error"] not in m["reference"]
         _print_target(table_rows, fits, column, target, console, extrapolate=not self_referenced)
     return _exit_code(rows, err)
 
 
-def _orders_table(fits: dict, column: str) -> Table:
-    t = Table(title=f"convergence: {column} ~ spacing^p (all points; local: the two finest), cost ~ spacing^-q")
+def _orders_table(fits: dict, column: str, successive: bool) -> Table:
+    what = (f"the change of {column} from one refinement to the next ~ spacing^p (all points; local: the three "
+            "finest)" if successive else f"{column} ~ spacing^p (all points; local: the two finest)")
+    t = Table(title=f"convergence: {what}, cost ~ spacing^-q")
     for col in ("configuration", "p", "local p", "q", "points"):
         t.add_column(col, justify="left" if col == "configuration" else "right")
     for config, f in fits.items():

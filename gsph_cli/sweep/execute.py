@@ -1,12 +1,14 @@
 """Running the points of a sweep: each in its own `gsph run` process and folder, one
 thread each, in parallel on this machine or on a Dask cluster.
 
-A point is finished when its folder holds point.json with the same overrides and a
-completed or unstable run (instability is a result: this configuration fails here). A
+A point is finished when its folder holds point.json with the same resolved deck (a
+fingerprint of it: an edit of the base deck runs the point again) and a completed or
+unstable run (instability is a result: this configuration fails here). A
 point interrupted or killed part-way is run again from the start, so that its cost is
 measured in one piece.
 """
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -21,6 +23,7 @@ from gsph_cli.sweep.metrics import score
 RESULT = "point.json"
 LOG = "run.log"
 FINAL = ("completed", "unstable")
+RUN_EXIT_CODES = (0, 3, 130, 143)  # gsph run: completed, unstable, interrupted by SIGINT / SIGTERM
 
 
 def task_of(sweep, point) -> dict:
@@ -31,18 +34,19 @@ def task_of(sweep, point) -> dict:
         "deck": str(sweep.base_deck),
         "overrides": list(point.overrides),
         "resolved_deck": point.deck,
+        "deck_fingerprint": hashlib.sha256(json.dumps(point.deck, sort_keys=True).encode()).hexdigest(),
         "metrics": sweep.metrics,
     }
 
 
 def finished(task: dict) -> dict | None:
-    """The stored result of a point already run with these overrides, else None."""
+    """The stored result of a point already run with this deck, else None."""
     path = Path(task["folder"]) / RESULT
     try:
         row = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    return row if row.get("overrides") == task["overrides"] and row.get("status") in FINAL else None
+    return row if row.get("deck_fingerprint") == task["deck_fingerprint"] and row.get("status") in FINAL else None
 
 
 def command(task: dict) -> list[str]:
@@ -60,20 +64,21 @@ def run_point(task: dict) -> dict:
         return {"name": task["name"], "overrides": task["overrides"], "status": "not started"}
     folder = Path(task["folder"])
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / RESULT).unlink(missing_ok=True)
+    for stale in (RESULT, "summary.json"):  # a run that fails to start must not be scored by an old summary
+        (folder / stale).unlink(missing_ok=True)
     t0 = time.perf_counter()
     with open(folder / LOG, "w") as log:
         returncode = _run_process(command(task), log)
     if returncode is None:
         return {"name": task["name"], "overrides": task["overrides"], "status": "not started"}
     elapsed = time.perf_counter() - t0
-    row = {"name": task["name"], "overrides": task["overrides"], "exit_code": returncode,
-           "process_seconds": elapsed}
+    row = {"name": task["name"], "overrides": task["overrides"], "deck_fingerprint": task["deck_fingerprint"],
+           "exit_code": returncode, "process_seconds": elapsed}
     try:
         summary = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
         summary = None
-    if summary is None:  # the run never started stepping: bad input or a crash
+    if summary is None or returncode not in RUN_EXIT_CODES:  # bad input, a crash, or no stepping at all
         return {**row, "status": "failed", "message": _tail(folder / LOG)}
     wall = summary["wall_seconds"]
     row.update(status=summary["status"], steps=summary["steps"], particles=summary["particles"],
@@ -83,7 +88,10 @@ def run_point(task: dict) -> dict:
                cost_seconds=wall["stepping"] + wall["output"],
                peak_memory_mb=summary["peak_memory_bytes"] / 2**20)
     if summary["status"] == "completed":
-        row["metrics"] = score(folder, task["resolved_deck"], task["metrics"])
+        try:
+            row["metrics"] = score(folder, task["resolved_deck"], task["metrics"])
+        except Exception as exc:  # noqa: BLE001  (one point's scoring must not end the sweep)
+            return {**row, "status": "failed", "message": f"scoring the run failed: {exc!r}"}
     if summary["status"] in FINAL:
         write_text_atomic(folder / RESULT, json.dumps(row, indent=2) + "\n")
     return {**row, "skipped": False}
@@ -141,13 +149,21 @@ def run_local(tasks: list[dict], jobs: int, on_done) -> list[dict]:
     return rows
 
 
+class ClusterUnreachable(Exception):
+    """--dask names no scheduler that answers."""
+
+
 def run_dask(tasks: list[dict], address: str, on_done) -> list[dict]:
     """Run tasks on the Dask distributed cluster at address (its workers need gsph
     installed and the sweep's folders on a shared file system)."""
     from distributed import Client, as_completed as dask_completed
 
     rows = []
-    with Client(address, set_as_default=False) as client:
+    try:
+        client = Client(address, set_as_default=False, timeout="10s")
+    except (OSError, ValueError) as exc:  # nothing listening, or not an address
+        raise ClusterUnreachable(f"cannot reach a Dask scheduler at {address!r}: {exc}") from None
+    with client:
         futures = [client.submit(run_point, t, key=f"gsph-point-{t['name']}-{hash(t['folder'])}", pure=False)
                    for t in tasks]
         for future in dask_completed(futures, loop=client.loop):

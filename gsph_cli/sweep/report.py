@@ -7,11 +7,15 @@ apart; once the compiled code is cached they are a second or two per run.
 """
 
 import csv
+import io
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 from rich.table import Table
+
+from gsph_cli.output.atomic import temp_path, write_text_atomic
 
 # Columns of every row, in CSV order, after the point and its axes.
 COST_COLUMNS = ("status", "particles", "steps", "particle_steps", "threads", "wall_setup", "wall_jit",
@@ -80,21 +84,35 @@ def power_law(x, y) -> tuple[float, float]:
     return float(p), float(math.exp(logc))
 
 
-def convergence(rows: list[dict], column: str) -> dict:
+def convergence(rows: list[dict], column: str, values: str | None = None) -> dict:
     """Per configuration: the fitted order of error in spacing over all its usable points
     (error ~ c spacing^p), the local order of its two finest points, and the order of cost
-    in spacing (cost ~ k spacing^-q)."""
+    in spacing (cost ~ k spacing^-q).
+
+    values: the observable column when the errors are against each configuration's own
+    finest run. Those errors, f(h) - f(h_finest), are not ~ h^p (at h = 2 h_finest and
+    4 h_finest a first-order f gives an order of 1.58), so the orders are taken instead
+    from the change between successive refinements, |f(h_k) - f(h_k+1)| ~ h^p, which needs
+    three points; local: the three finest."""
     fits = {}
     for config in dict.fromkeys(r["configuration"] for r in rows):
-        mine = sorted((r for r in usable(rows, column) if r["configuration"] == config), key=lambda r: r["spacing"])
-        if len({r["spacing"] for r in mine}) < 2:
+        if values is None:
+            mine = sorted((r for r in usable(rows, column) if r["configuration"] == config),
+                          key=lambda r: r["spacing"])
+            h = [r["spacing"] for r in mine]
+            e = [r[column] for r in mine]
+        else:
+            mine = sorted((r for r in rows if r["configuration"] == config and r.get("cost_seconds") is not None
+                           and r.get(values) is not None and np.isfinite(r[values])), key=lambda r: r["spacing"])
+            h = [r["spacing"] for r in mine[1:]]  # each change at the coarser spacing of its pair
+            e = [abs(b[values] - a[values]) for a, b in zip(mine, mine[1:])]
+        if len(set(h)) < 2 or min(e, default=0.0) <= 0.0:
             continue
-        h = [r["spacing"] for r in mine]
-        p, c = power_law(h, [r[column] for r in mine])
-        local, _ = power_law(h[:2], [r[column] for r in mine[:2]])
-        q, k = power_law(h, [r["cost_seconds"] for r in mine])
-        fits[config] = {"order": p, "c": c, "local_order": local, "cost_order": -q, "cost_c": k,
-                        "points": len(mine), "finest": mine[0]}
+        p, _ = power_law(h, e)
+        local, _ = power_law(h[:2], e[:2])
+        q, k = power_law([r["spacing"] for r in mine], [r["cost_seconds"] for r in mine])
+        fits[config] = {"order": p, "local_order": local, "cost_order": -q, "cost_c": k, "points": len(mine),
+                        "finest": mine[0]}
     return fits
 
 
@@ -121,12 +139,11 @@ def extrapolate(fits: dict, column: str, target: float) -> list[dict]:
 
 def write_csv(rows: list[dict], path: Path) -> None:
     columns = list(dict.fromkeys(k for r in rows for k in r))
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, columns)
-        w.writeheader()
-        w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
-    tmp.replace(path)
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, columns)
+    w.writeheader()
+    w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+    write_text_atomic(path, text.getvalue())
 
 
 def _fmt(v) -> str:
@@ -189,7 +206,7 @@ def plot(sweep, rows: list[dict], fits: dict, path: Path) -> None:
     ax.set_title(f"{sweep.name}: error against cost")
     bx.set_title("error against resolution")
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=120)
+    tmp = temp_path(path)
+    fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
-    tmp.replace(path)
+    os.replace(tmp, path)

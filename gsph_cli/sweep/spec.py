@@ -36,7 +36,7 @@ from pathlib import Path
 
 from gsph_cli.analysis.observables import OBSERVABLES
 from gsph_cli.deck.load import apply_override, format_override, toml_value
-from gsph_cli.deck.schema import identifier
+from gsph_cli.deck.schema import folder, identifier
 from gsph_cli.deck.spec import Derived, Section, Value, Variant
 from gsph_cli.sweep.metrics import riemann_problem
 from gsph_cli.deck.validate import (DeckError, DeckIssue, particle_estimate, parse_toml, resolve,
@@ -49,13 +49,23 @@ def _positive_list(v):
     return None if all(x > 0 for x in v) else "every value must be > 0"
 
 
+def _window(v):
+    if len(v) != 2 or not v[0] < v[1]:
+        return f"must be [lower, upper] with lower < upper, got {show(v)}"
+    return None
+
+
+def _nonempty(v):
+    return None if v else "must list at least one observable"
+
+
 RIEMANN_ERRORS = ("rho", "u", "p")
 
 SWEEP = Section("A sweep file.", {
     "sweep": Section("What is swept and where the points go.", {
         "name": Value("str", "Sweep name; names the default output folder.", check=identifier),
         "deck": Value("str", "The base deck, relative to the sweep file."),
-        "dir": Value("str", "Output folder; each point runs in a sub-folder of it.",
+        "dir": Value("str", "Output folder; each point runs in a sub-folder of it.", check=folder,
                      default=Derived("out/sweeps/<name>", lambda d, p: f"out/sweeps/{d['sweep']['name']}")),
         "set": Value("table", "Overrides applied to every point: deck key = value, as with gsph run --set.",
                      default={}),
@@ -70,20 +80,21 @@ SWEEP = Section("A sweep file.", {
         "riemann": Section("L1 errors of density, velocity and pressure against the exact solution of a 1D "
                            "Riemann problem (two ideal-gas bodies; states and interface read from the deck).", {
                                "window": Value("vector", "Only particles with window[0] < x < window[1] count.",
-                                               default=None),
+                                               default=None, check=_window),
                                "error": Value("str", "The error of the Pareto front and --target-error.",
                                               default="rho", choices=RIEMANN_ERRORS),
                            }),
         "observables": Section("Named observables, compared with given values or with the finest run of "
                                "each configuration.", {
-                                   "names": Value("str_list", "The observables.", choices=tuple(OBSERVABLES)),
+                                   "names": Value("str_list", "The observables.", choices=tuple(OBSERVABLES),
+                                                  check=_nonempty),
                                    "reference": Value("table", "Reference value of an observable; those not "
                                                       "given are compared with the configuration's finest run.",
                                                       default={}),
                                    "error": Value("str", "The observable whose relative error is the Pareto "
                                                   "front's and --target-error's (default: the first name).",
                                                   default=Derived("the first of names",
-                                                                  lambda d, p: d["metrics"]["names"][0])),
+                                                                  lambda d, p: (d["metrics"]["names"] or [""])[0])),
                                }),
     }),
 })
@@ -191,6 +202,11 @@ def load_sweep(path: Path) -> Sweep:
         for key, value in metrics["reference"].items():
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value == 0:
                 issues.append(DeckIssue(f"metrics.reference.{key}", f"must be a non-zero number, got {show(value)}"))
+        unreferenced = [k for k in metrics["names"] if k not in metrics["reference"]]
+        if unreferenced and len(spec.get("resolution", {}).get("refine", ())) < 2:
+            issues.append(DeckIssue("metrics.reference", f"needs a value for {', '.join(unreferenced)}: without a "
+                                    "[resolution] axis of two or more refinements there is no finer run to compare "
+                                    "with"))
     axes = [(name, "key" in table if isinstance(table, dict) else False, _axis_values(name, table, issues))
             for name, table in spec["axes"].items()]
     base_path = (path.parent / spec["sweep"]["deck"]).resolve()
@@ -215,6 +231,11 @@ def load_sweep(path: Path) -> Sweep:
                                                    f"would share the folder {point.name!r}: relabel one")], source)
             names[point.name] = point.configuration
             points.append(point)
+    for point in points:
+        if "hdf5" not in point.deck["output"]["formats"]:
+            raise DeckError([DeckIssue("output.formats", "must include \"hdf5\": the metrics read the HDF5 "
+                                       f"snapshots, got {show(point.deck['output']['formats'])}")],
+                            f"{source}: point {point.configuration!r}")
     if metrics["kind"] == "riemann":
         for point in points:
             try:
