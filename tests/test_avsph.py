@@ -54,13 +54,36 @@ def test_avsph_energy_error_is_second_order_in_dt():
 
 
 def test_avsph_with_strength():
+    """The 2D strength collision: momentum to round-off; total energy to the predictor-
+    corrector's O(dt^2) error (1.9e-4 measured; the stress work or the velocity gradient with
+    a wrong sign, or the work left out, give 3-60x that); the yield cap holds."""
     deck = colliding_blocks_2d()
     deck["scheme"]["kind"] = "avsph"
     p, result, start = run_deck(deck)
     assert result.status == "completed"
     assert np.max(np.abs(Totals.of(p).momentum - start.momentum)) < 1e-12 * start.momentum_scale
+    assert abs(Totals.of(p).energy - start.energy) < 5e-4 * start.energy
     seq = np.array([von_mises_stress(p.tau[i]) for i in range(p.n)])
     assert seq.max() <= 0.6e9 * (1 + 1e-12) and p.eps_p.max() > 1e-3
+
+
+def test_energy_equation_is_the_first_law_of_the_continuity_at_equal_densities():
+    """No viscosity, equal densities, unequal pressures, converging flow: de_i/dt must be
+    (P_i / rho_i^2) drho_i/dt particle by particle (the pressure of i, not of j). Where the
+    densities differ it is not (see the module docstring)."""
+    case = build_case(load_deck(DECKS / "sod.toml", ["scheme.kind=avsph", "scheme.av_alpha=0", "scheme.av_beta=0",
+                                                     "bodies.*.spacing=0.01", "bodies.1.density=1.0",
+                                                     "bodies.0.velocity=[0.3]", "bodies.1.velocity=[-0.3]",
+                                                     "walls=[]"]))
+    p = case.initial_particles()
+    stepper = case.stepper(p)
+    stepper.refresh_eos()
+    b = stepper._buf
+    first, count, nbr, geo = stepper.search.build(b["x"][:p.n], b["h"][:p.n], p.n)
+    stepper._rates(first, count, nbr, geo, p.n)
+    rhs = p.p / p.rho**2 * stepper.drho_dt
+    assert np.ptp(p.p) > 0.5 and np.ptp(p.rho) == 0.0
+    np.testing.assert_allclose(stepper.de_dt, rhs, atol=1e-12 * np.max(np.abs(rhs)))
 
 
 def test_viscosity_only_acts_on_approaching_pairs():

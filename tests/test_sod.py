@@ -124,3 +124,15 @@ def test_ends_do_not_disturb_the_window(sod_runs):
     rho_far = np.interp(near.x[window, 0], far.x[order, 0], far.rho[order])
     assert np.max(np.abs(near.rho[window] - rho_far)) < 1e-8
 
+
+
+def test_second_order_survives_a_million_to_one_contact():
+    """Sod's tube with the right state at 1e-6 density and pressure, second order: the MUSCL
+    states are kept within a factor of their particle's (hydro._MUSCL_FACTOR), else a light
+    particle takes the heavy side's Riemann solution and its energy goes negative at once
+    (measured with positivity as the only check: unstable at t = 4e-8)."""
+    deck = load_deck(DECKS / "sod.toml", ["scheme.reconstruction=2", "bodies.1.density=1e-6",
+                                          "bodies.1.pressure=1e-6", "case.t_end=0.05"])
+    sim = Simulation(build_case(deck), None)
+    result = sim.run()
+    assert result.status == "completed" and sim.particles.e.min() > 0.0

@@ -7,12 +7,17 @@ with the momentum and energy equations of standard SPH,
     dv_i/dt = sum_j m_j (sigma_i / rho_i^2 + sigma_j / rho_j^2 - Pi_ij I) . grad_i W_ij
     de_i/dt = -sum_j m_j v_ij . (sigma_i / rho_i^2 - Pi_ij I / 2) . grad_i W_ij
 
-(sigma = -P I + tau). The energy equation takes the particle's own stress, the first
-law de = (P / rho^2) drho + tau : de / rho: summed over a pair it is the momentum
-equation's work, so momentum and total energy are conserved semi-discretely. (The
-form with (sigma_i + sigma_j) / 2 conserves too, but drives a cold particle next to a
-hot one to negative energy: its neighbour's pressure works against it.) Monaghan's
-viscosity
+(sigma = -P I + tau). The energy equation takes the particle's own stress: summed over
+a pair it is the momentum equation's work, so momentum and total energy are conserved
+semi-discretely. (The form with (sigma_i + sigma_j) / 2 conserves too, but drives a cold
+particle next to a hot one to negative energy: its neighbour's pressure works against
+it.) It is the first law de = (P / rho^2) drho + tau : de / rho of the continuity
+density only where a particle's neighbours have its density: the continuity equation
+weighs v_ij by V_j = m_j / rho_j, the energy by m_j / rho_i, so across a density jump
+(4:1 measured) de/dt and (P / rho^2) drho/dt differ by up to the size of either, a
+spurious heating or cooling at contacts, with total energy still conserved. (The
+continuity sum_j m_j v_ij . grad W would pair with it, but the paper's comparison keeps
+GSPH's continuity.) Monaghan's viscosity
 
     Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij  if v_ij . x_ij < 0, else 0,
     mu_ij = h_ij v_ij . x_ij / (r_ij^2 + 0.01 h_ij^2)

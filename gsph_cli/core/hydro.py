@@ -168,9 +168,12 @@ def godunov_rates(n, v, rho, vol, first, count, nbr, geo, star, drho_dt, acc, de
 
 
 # A MUSCL state may differ from its particle's value by at most this factor (density, and
-# pressure in a gas). Measured: 8 keeps Sod's errors unchanged and lets a 1e6:1 contact,
-# Noh's implosion and a 2D point blast run at second order; 4 costs Sod a little accuracy,
-# 2 a lot (L1(rho) 0.0039 -> 0.0048 at 400 particles).
+# pressure in a gas). Measured: 8 keeps Sod's errors unchanged; 4 costs Sod a little
+# accuracy, 2 a lot (L1(rho) 0.0039 -> 0.0048 at 400 particles). Across a 1e6:1 jump in
+# density and pressure (Sod's tube) the states are needed: with positivity as the only
+# check the run fails at once (t = 4e-8); with 8 it runs to t = 0.086, when the gas
+# expanding into the near-vacuum turns an internal energy negative (the vacuum-front
+# weakness of the continuity density, as in the free-ended tube).
 _MUSCL_FACTOR = 8.0
 
 
