@@ -67,6 +67,7 @@ def build_case(deck: dict) -> Case:
         cfl=s["cfl"],
         conservative_energy=s["energy"] == "conservative",
         h_max_factor=s["h_max_factor"],
+        half_step=s["kind"] == "gsph" and s["time_integration"] == "hancock",
     )
     o = deck["output"]
     output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]))
@@ -178,6 +179,21 @@ def _cylinder_points(shape: dict, spacing: float) -> np.ndarray:
     return np.array(shape["base"]) + s[:, None] * axis + a[:, None] * e1 + b[:, None] * e2
 
 
+def initial_velocity(body: dict, x: np.ndarray) -> np.ndarray:
+    """The body's uniform velocity plus its velocity field at the particle positions x."""
+    v = np.tile(np.array(body["velocity"], dtype=float), (len(x), 1))
+    field = body.get("velocity_field")
+    if field is None:
+        return v
+    if field["kind"] == "sine":
+        phase = 2.0 * np.pi * x[:, field["axis"]] / field["wavelength"] + field["phase"]
+        return v + np.sin(phase)[:, None] * np.array(field["amplitude"], dtype=float)
+    d = x.shape[1]
+    rel = np.zeros((len(x), 3))
+    rel[:, :d] = x - np.array(field["centre"], dtype=float)
+    return v + np.cross(np.array(field["omega"], dtype=float), rel)[:, :d]
+
+
 def _refuse_overlaps(x: np.ndarray, body: np.ndarray, spacing: np.ndarray) -> None:
     """Two bodies' particles in one cell of half the finest spacing mean their shapes
     overlap: the particles would sit on top of each other (coincident ones never interact).
@@ -221,7 +237,7 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
                 for key in part:
                     part[key] = part[key][keep]
         parts.append(dict(
-            x=pts, v=np.tile(np.array(body["velocity"], dtype=float), (n, 1)), rho=rho, e=e,
+            x=pts, v=initial_velocity(body, pts), rho=rho, e=e,
             h=np.full(n, h_factor * body["spacing"]), m=rho * body["spacing"] ** dim,
             mat=np.full(n, k, dtype=np.int32), body=np.full(n, b, dtype=np.int32)))
     cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
@@ -231,4 +247,4 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
     return Particles(x=np.ascontiguousarray(cat["x"], dtype=float), v=np.ascontiguousarray(cat["v"]),
                      rho=cat["rho"], e=cat["e"], h=cat["h"], m=cat["m"], p=np.zeros(n), c=np.zeros(n),
                      mat=cat["mat"], body=cat["body"], pid=np.arange(n, dtype=np.int64), h0=cat["h"].copy(),
-                     tau=np.zeros((n, 3, 3)), eps_p=np.zeros(n))
+                     tau=np.zeros((n, 3, 3)), eps_p=np.zeros(n), w_p=np.zeros(n))

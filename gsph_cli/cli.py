@@ -259,6 +259,7 @@ def _run(deck: dict, args, err: Console) -> int:
         "stage_seconds": result.stages,
         "peak_memory_bytes": peak_memory_bytes(),
         "conservation": result.conservation,
+        "energy_budget": result.energy_budget,
         "diagnosis": result.diagnosis,
         "files": result.files,
     }

@@ -290,7 +290,42 @@ NEW_KEYS = [
     ("periodic=[{axis=0, min=1.0, max=0.0}]", "periodic.0.max: must exceed periodic.0.min"),
     ("walls=[{point=[0.0], normal=[0.0]}]", "walls.0.normal: must not be the zero vector"),
     ("walls=[{point=[0.0, 0.0], normal=[1.0]}]", "walls.0.point: must have 1 component"),
+    ("scheme.time_integration=rk4", 'scheme.time_integration: must be one of "euler", "hancock", got "rk4"'),
+    ("bodies.0.velocity_field={kind=\"sine\", amplitude=[1.0, 0.0], axis=0, wavelength=1.0}",
+     "bodies.0.velocity_field.amplitude: must have 1 component"),
+    ("bodies.0.velocity_field={kind=\"sine\", amplitude=[1.0], axis=1, wavelength=1.0}",
+     "bodies.0.velocity_field.axis: must be below case.dimension = 1, got 1"),
+    ("bodies.0.velocity_field={kind=\"sine\", amplitude=[1.0], axis=0, wavelength=0.0}",
+     "bodies.0.velocity_field.wavelength: must be > 0, got 0.0"),
+    ("bodies.0.velocity_field={kind=\"sine\", amplitude=[1.0], axis=0}",
+     "bodies.0.velocity_field.wavelength: required key is missing"),
+    ("bodies.0.velocity_field={kind=\"swirl\"}", 'bodies.0.velocity_field.kind: must be one of "sine", "rotation"'),
+    ("bodies.0.velocity_field={kind=\"rotation\", centre=[0.0], omega=[0.0, 0.0, 1.0]}",
+     "bodies.0.velocity_field.kind: a rotation needs case.dimension 2 or 3, got dimension 1"),
 ]
+
+
+def test_velocity_fields(tmp_path):
+    """A sine mode along an axis and a rigid rotation, added to the body's velocity."""
+    deck = tmp_path / "field.toml"
+    deck.write_text(SMALL_SOD.replace("dimension = 1", "dimension = 2")
+                    .replace("min = [-0.6], max = [0.0]", "min = [-0.6, 0.0], max = [0.0, 0.1]")
+                    .replace("min = [0.0], max = [0.6]", "min = [0.0, 0.0], max = [0.6, 0.1]")
+                    .replace("pressure = 1.0", "pressure = 1.0\nvelocity = [0.5, 0.0]\n"
+                             "velocity_field = { kind = \"sine\", amplitude = [0.0, 2.0], axis = 0, "
+                             "wavelength = 0.4, phase = 0.25 }")
+                    .replace("pressure = 0.1", "pressure = 0.1\n"
+                             "velocity_field = { kind = \"rotation\", centre = [0.3, 0.05], omega = [0.0, 0.0, 3.0] }"))
+    case = build_case(load_deck(deck))
+    p = case.initial_particles()
+    left, right = p.body == 0, p.body == 1
+    x = p.x[left]
+    assert np.allclose(p.v[left, 0], 0.5)
+    assert np.allclose(p.v[left, 1], 2.0 * np.sin(2 * np.pi * x[:, 0] / 0.4 + 0.25))
+    rel = p.x[right] - [0.3, 0.05]
+    assert np.allclose(p.v[right, 0], -3.0 * rel[:, 1]) and np.allclose(p.v[right, 1], 3.0 * rel[:, 0])
+    with pytest.raises(DeckError, match="in 2D only wz may be non-zero"):
+        load_deck(deck, ['bodies.1.velocity_field.omega=[1.0, 0.0, 3.0]'])
 
 
 @pytest.mark.parametrize("override, expected", NEW_KEYS, ids=[o for o, _ in NEW_KEYS])

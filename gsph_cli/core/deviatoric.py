@@ -19,7 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
-from gsph_cli.physics.strength import deviatoric_stress_rate, flow_stress, radial_return, stress_update
+from gsph_cli.physics.strength import (deviatoric_stress_rate, flow_stress, radial_return, return_with_work,
+                                       stress_update)
 
 # Particles per block of the loops that need 3x3 scratch: allocated once per block, and
 # blocks fixed by n alone (not by the thread count).
@@ -83,6 +84,81 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
                 for a in range(3):
                     for b in range(3):
                         tau_new[i, a, b] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def half_step_stress(n, grad_v, mat, shear_modulus, yield_stress, hardening, eps_p, tau, dt, tau_half):
+    """time_integration = "hancock": the stress of the deviatoric force, predicted to t + dt/2,
+    tau_h = tau^n + (dt/2) tau_dot(tau^n, L^n) (eqs 31-32 over half a step) and returned to the
+    yield surface of eps_p^n (a trial return: eps_p is not changed). L^n is the velocity gradient
+    of the hydrodynamic stage's gradients (eq 21 on the same pairs and volumes, uncorrected like
+    the corrector's), so no gather."""
+    d = grad_v.shape[1]
+    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+        L = np.zeros((3, 3))
+        tau_dot = np.empty((3, 3))
+        eps_dot = np.empty((3, 3))
+        omega = np.empty((3, 3))
+        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+            k = mat[i]
+            G = shear_modulus[k]
+            if G > 0.0:
+                for a in range(d):
+                    for b in range(d):
+                        L[a, b] = grad_v[i, a, b]
+                deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
+                stress_update(tau[i], tau_dot, 0.5 * dt, tau_half[i])
+                trial_return(tau_half[i], yield_stress[k], hardening[k], G, eps_p[i])
+            else:
+                for a in range(3):
+                    for b in range(3):
+                        tau_half[i, a, b] = 0.0
+
+
+@njit(cache=True, inline="always")
+def trial_return(tau, yield_stress0, hardening, G, eps_p):
+    """Radial return of a predicted stress onto the current yield surface, eps_p unchanged."""
+    y = flow_stress(yield_stress0, hardening, eps_p)
+    if y < math.inf:
+        radial_return(tau, y, G, hardening)
+
+
+@njit(cache=True, parallel=True)
+def return_predictor(n, mat, shear_modulus, yield_stress, hardening, eps_p, tau_half):
+    """trial_return of every particle's predicted stress (the kernel-switch path of "hancock")."""
+    for i in prange(n):
+        k = mat[i]
+        if shear_modulus[k] > 0.0:
+            trial_return(tau_half[i], yield_stress[k], hardening[k], shear_modulus[k], eps_p[i])
+
+
+@njit(cache=True, parallel=True)
+def deviator_divergence(n, rho, vol, first, count, nbr, geo, tau, acc):
+    """acc_i = (1/rho_i) sum_j V_j (tau_j - tau_i) . grad_i W_ij: div tau / rho at t (eq 21's
+    gradient form), the deviatoric part of the half-step velocity of "hancock"."""
+    d = acc.shape[1]
+    for i in prange(n):
+        s0 = s1 = s2 = 0.0
+        for k in range(first[i], first[i] + count[i]):
+            j = nbr[k]
+            w = vol[j] * geo[k, GEO_DWDR]
+            g0 = geo[k, GEO_N] * w
+            s0 += (tau[j, 0, 0] - tau[i, 0, 0]) * g0
+            if d > 1:
+                g1 = geo[k, GEO_N + 1] * w
+                s0 += (tau[j, 0, 1] - tau[i, 0, 1]) * g1
+                s1 += (tau[j, 1, 0] - tau[i, 1, 0]) * g0 + (tau[j, 1, 1] - tau[i, 1, 1]) * g1
+            if d > 2:
+                g2 = geo[k, GEO_N + 2] * w
+                s0 += (tau[j, 0, 2] - tau[i, 0, 2]) * g2
+                s1 += (tau[j, 1, 2] - tau[i, 1, 2]) * g2
+                s2 += ((tau[j, 2, 0] - tau[i, 2, 0]) * g0 + (tau[j, 2, 1] - tau[i, 2, 1]) * g1
+                       + (tau[j, 2, 2] - tau[i, 2, 2]) * g2)
+        acc[i, 0] = s0 / rho[i]
+        if d > 1:
+            acc[i, 1] = s1 / rho[i]
+        if d > 2:
+            acc[i, 2] = s2 / rho[i]
 
 
 @njit(cache=True, parallel=True)
@@ -163,11 +239,13 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 
 @njit(cache=True, parallel=True)
 def work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, e, mat,
-                              shear_modulus, yield_stress, hardening, tau, eps_p):
+                              shear_modulus, yield_stress, hardening, tau_spin, tau, eps_p, w_p):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
-    the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau^n, L(v_tc)) with
+    the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
     the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
-    (section 6.2, after eq 34). The work reads tau~ only, so tau is updated in place."""
+    (section 6.2, after eq 34). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
+    paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
+    updated in place. w_p accumulates the plastic work of the returns (return_with_work)."""
     for blk in prange((n + _BLOCK - 1) // _BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
@@ -179,8 +257,10 @@ def work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo,
             G = shear_modulus[k]
             if G > 0.0:
                 velocity_gradient(i, v_tc, vol, first, count, nbr, geo, L)
-                deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
+                deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, dt, tau[i])
                 y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
                 if y < math.inf:
-                    eps_p[i] += radial_return(tau[i], y, G, hardening[k])
+                    d_eps_p, w = return_with_work(tau[i], y, G, hardening[k], rho[i])
+                    eps_p[i] += d_eps_p
+                    w_p[i] += w

@@ -8,11 +8,15 @@ entries read that solution: the pair forces are exactly antisymmetric and moment
 is conserved to round-off.
 """
 
+import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, mirror_entry
-from gsph_cli.physics.reconstruction import muscl_left_state, muscl_right_state, van_leer_slope
+from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressure, hancock_left_state,
+                                             hancock_right_state, muscl_left_state, muscl_right_state,
+                                             van_leer_slope)
 from gsph_cli.physics.eos import IDEAL_GAS, eos_shock_parameters
+from gsph_cli.physics.gradient_correction import moment_inverse
 from gsph_cli.physics.riemann import exact_ideal_gas
 from gsph_cli.physics.two_shock import two_shock
 
@@ -20,28 +24,97 @@ RIEMANN_EXACT = 0
 RIEMANN_TWO_SHOCK = 1
 RIEMANN_CODES = {"exact": RIEMANN_EXACT, "two_shock": RIEMANN_TWO_SHOCK}
 
+# Particles per block of the gradient loop (3x3 scratch allocated once per block; blocks fixed
+# by n alone, so results do not depend on the thread count).
+_BLOCK = 256
+
 
 @njit(cache=True, parallel=True)
-def sph_gradients(n, v, rho, p, m, first, count, nbr, geo, grad_rho, grad_p, grad_v):
-    """grad Q_i = sum_j (m_j / rho_j) (Q_j - Q_i) grad_i W_ij for Q = rho, P, v, eq (21)."""
+def sph_gradients(n, v, rho, p, m, first, count, nbr, geo, corrected, minv, grad_rho, grad_p, grad_v):
+    """grad Q_i = sum_j (m_j / rho_j) (Q_j - Q_i) grad_i W_ij for Q = rho, P, v, eq (21).
+
+    With `corrected`, also the inverse moment of the same sum (physics.gradient_correction)
+    into minv[i], for correct_gradients; minv is not touched otherwise."""
+    d = v.shape[1]
+    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+        mom = np.empty((3, 3))
+        inv = np.empty((3, 3))
+        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+            for a in range(d):
+                grad_rho[i, a] = 0.0
+                grad_p[i, a] = 0.0
+                for b in range(d):
+                    grad_v[i, a, b] = 0.0
+                    mom[a, b] = 0.0
+            for k in range(first[i], first[i] + count[i]):
+                j = nbr[k]
+                w = m[j] / rho[j] * geo[k, GEO_DWDR]  # V_j dW/dr
+                drho = rho[j] - rho[i]
+                dp = p[j] - p[i]
+                for b in range(d):
+                    g = geo[k, GEO_N + b] * w
+                    grad_rho[i, b] += drho * g
+                    grad_p[i, b] += dp * g
+                    for a in range(d):
+                        grad_v[i, a, b] += (v[j, a] - v[i, a]) * g
+                if corrected:
+                    r = geo[k, GEO_R]
+                    for b in range(d):
+                        g = geo[k, GEO_N + b] * w
+                        for a in range(d):
+                            mom[a, b] -= r * geo[k, GEO_N + a] * g  # (x_j - x_i)_a = -r n_a
+            if corrected:
+                moment_inverse(mom, d, inv)
+                for a in range(d):
+                    for b in range(d):
+                        minv[i, a, b] = inv[a, b]
+
+
+@njit(cache=True, parallel=True)
+def correct_gradients(n, minv, grad_rho, grad_p, grad_v):
+    """grad Q_i <- grad Q_i . M_i^-1 (physics.gradient_correction): exact for linear fields."""
+    d = grad_rho.shape[1]
+    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+        row = np.empty(3)
+        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+            inv = minv[i]
+            _right_multiply(grad_rho, i, inv, d, row)
+            _right_multiply(grad_p, i, inv, d, row)
+            for a in range(d):
+                for b in range(d):
+                    row[b] = 0.0
+                    for c in range(d):
+                        row[b] += grad_v[i, a, c] * inv[c, b]
+                for b in range(d):
+                    grad_v[i, a, b] = row[b]
+
+
+@njit(cache=True, inline="always")
+def _right_multiply(g, i, inv, d, row):
+    """g_i <- g_i . inv for a per-particle gradient vector."""
+    for b in range(d):
+        row[b] = 0.0
+        for c in range(d):
+            row[b] += g[i, c] * inv[c, b]
+    for b in range(d):
+        g[i, b] = row[b]
+
+
+@njit(cache=True, parallel=True)
+def half_step_states(n, dt, v, rho, p, c, grad_p, grad_v, acc_dev, rho_h, p_h, v_h):
+    """Each particle's rho, P and v predicted to t + dt/2 from its gradients (Hancock):
+    rho_h = rho - (dt/2) rho div v, P_h = P - (dt/2) rho c^2 div v,
+    v_h = v + (dt/2) (-grad P / rho + a_dev), a_dev the deviatoric acceleration at t
+    (zeros without strength)."""
     d = v.shape[1]
     for i in prange(n):
+        div_v = 0.0
         for a in range(d):
-            grad_rho[i, a] = 0.0
-            grad_p[i, a] = 0.0
-            for b in range(d):
-                grad_v[i, a, b] = 0.0
-        for k in range(first[i], first[i] + count[i]):
-            j = nbr[k]
-            w = m[j] / rho[j] * geo[k, GEO_DWDR]  # V_j dW/dr
-            drho = rho[j] - rho[i]
-            dp = p[j] - p[i]
-            for b in range(d):
-                g = geo[k, GEO_N + b] * w
-                grad_rho[i, b] += drho * g
-                grad_p[i, b] += dp * g
-                for a in range(d):
-                    grad_v[i, a, b] += (v[j, a] - v[i, a]) * g
+            div_v += grad_v[i, a, a]
+        rho_h[i] = half_step_density(rho[i], div_v, dt)
+        p_h[i] = half_step_pressure(rho[i], p[i], c[i], div_v, dt)
+        for a in range(d):
+            v_h[i, a] = v[i, a] + 0.5 * dt * (acc_dev[i, a] - grad_p[i, a] / rho[i])
 
 
 @njit(cache=True, inline="always")
@@ -83,8 +156,11 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 
 @njit(cache=True, inline="always")
-def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v):
-    """(P*, u*) of pair (i, j) at entry k of i's list: right state i, left state j, along n_ij."""
+def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v,
+               half_step, rho_h, p_h, v_h):
+    """(P*, u*) of pair (i, j) at entry k of i's list: right state i, left state j, along n_ij.
+    With half_step, the states start from the values predicted to t + dt/2 (rho_h, p_h, v_h);
+    a pair whose states are not admissible takes the particle values at t."""
     d = v.shape[1]
     r = geo[k, GEO_R]
     n0 = geo[k, GEO_N]
@@ -93,7 +169,13 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
     u_r = project(v, i, n0, n1, n2, d)
     u_l = project(v, j, n0, n1, n2, d)
     rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
-    if order == 2:
+    if half_step:
+        rec = _hancock_pair(i, j, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
+                            rho_h, p_h, v_h)
+        if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
+                       rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
+            rho_r, p_r, ur, rho_l, p_l, ul = rec
+    elif order == 2:
         rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
@@ -105,7 +187,7 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
 
 @njit(cache=True, parallel=True)
 def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo, order, solver, dt,
-                 grad_rho, grad_p, grad_v, star):
+                 grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h, star):
     """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j, and
     stored at the pair's entry in both lists (star[k] = [P*, u*]). Race-free: an entry of j's
     list is written only by the pair's lower end, once. The lists are walked stencil cell by
@@ -117,7 +199,7 @@ def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo,
                 if j < i:
                     continue
                 p_star, u_star = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver,
-                                            grad_rho, grad_p, grad_v)
+                                            grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
                 star[k, 0] = p_star
                 star[k, 1] = u_star
                 if j < n:  # a ghost has no list
@@ -211,4 +293,25 @@ def _muscl_pair(ia, ib, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, gra
     dq = (u_r - u_l) / r
     ur = muscl_right_state(u_r, van_leer_slope(dq, _projected_velocity_gradient(grad_v, ia, n0, n1, n2, d)), r, c[ia], dt)
     ul = muscl_left_state(u_l, van_leer_slope(dq, _projected_velocity_gradient(grad_v, ib, n0, n1, n2, d)), r, c[ib], dt)
+    return rho_r, p_r, ur, rho_l, p_l, ul
+
+
+@njit(cache=True, inline="always")
+def _hancock_pair(ia, ib, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v, rho_h, p_h, v_h):
+    """Right (ia) and left (ib) states of rho, P and v . n at the pair's midpoint and t + dt/2:
+    the half-step values, extrapolated in space by the van Leer slopes of the particle values
+    at order 2, taken as they are at order 1."""
+    uh_r = project(v_h, ia, n0, n1, n2, d)
+    uh_l = project(v_h, ib, n0, n1, n2, d)
+    if order == 1:
+        return rho_h[ia], p_h[ia], uh_r, rho_h[ib], p_h[ib], uh_l
+    dq = (rho[ia] - rho[ib]) / r
+    rho_r = hancock_right_state(rho_h[ia], van_leer_slope(dq, project(grad_rho, ia, n0, n1, n2, d)), r)
+    rho_l = hancock_left_state(rho_h[ib], van_leer_slope(dq, project(grad_rho, ib, n0, n1, n2, d)), r)
+    dq = (p[ia] - p[ib]) / r
+    p_r = hancock_right_state(p_h[ia], van_leer_slope(dq, project(grad_p, ia, n0, n1, n2, d)), r)
+    p_l = hancock_left_state(p_h[ib], van_leer_slope(dq, project(grad_p, ib, n0, n1, n2, d)), r)
+    dq = (u_r - u_l) / r
+    ur = hancock_right_state(uh_r, van_leer_slope(dq, _projected_velocity_gradient(grad_v, ia, n0, n1, n2, d)), r)
+    ul = hancock_left_state(uh_l, van_leer_slope(dq, _projected_velocity_gradient(grad_v, ib, n0, n1, n2, d)), r)
     return rho_r, p_r, ur, rho_l, p_l, ul

@@ -24,8 +24,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from gsph_cli.core.ghosts import Boundaries
-from gsph_cli.core.hydro import godunov_rates, pair_riemann, sph_gradients
-from gsph_cli.core.deviatoric import deviatoric_acceleration, stress_predictor, volumes, work_and_stress_corrector
+from gsph_cli.core.hydro import correct_gradients, godunov_rates, half_step_states, pair_riemann, sph_gradients
+from gsph_cli.core.deviatoric import (deviator_divergence, deviatoric_acceleration, half_step_stress,
+                                      return_predictor, stress_predictor, volumes, work_and_stress_corrector)
 from gsph_cli.core.integrate import (cfl_time_step, end_of_step_update, hydrodynamic_update, predicted_positions,
                                      update_pressure)
 from gsph_cli.core.neighbours import NeighbourSearch, cell_keys, pair_geometry
@@ -51,6 +52,7 @@ class SchemeConfig:
     cfl: float
     conservative_energy: bool
     h_max_factor: float
+    half_step: bool = False  # time_integration = "hancock": states and stress predicted to t + dt/2
 
 
 @dataclass
@@ -95,10 +97,18 @@ class GodunovStepper:
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in _EXTENDED}
         self._views: dict = {}
         self._buf["vol"] = np.zeros(self.rows)
-        if scheme.order == 2:
+        self.gradients = scheme.order == 2 or scheme.half_step
+        if self.gradients:
             self._buf["grad_rho"] = np.zeros((self.rows, d))
             self._buf["grad_p"] = np.zeros((self.rows, d))
             self._buf["grad_v"] = np.zeros((self.rows, d, d))
+        if scheme.half_step:
+            self._buf["rho_h"] = np.zeros(self.rows)
+            self._buf["p_h"] = np.zeros(self.rows)
+            self._buf["v_h"] = np.zeros((self.rows, d))
+            self.acc_dev = np.zeros((n, d))
+        # hancock: the inverse moments that correct the gradients of the MUSCL slopes.
+        self.minv = np.zeros((n, d, d) if scheme.half_step else (1, d, d))
         if self.strength:
             for name, shape in (("tau_new", (3, 3)), ("v_half", (d,)), ("v_tc", (d,))):
                 self._buf[name] = np.zeros((self.rows,) + shape)
@@ -184,6 +194,7 @@ class GodunovStepper:
         t0 = time.perf_counter()
         self._adopt()
         n = m = p.n
+        d = p.dimension
         if self.boundaries is not None:
             _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(p.h.max()), self._reserve)
             for name, kind in _EXTENDED.items():
@@ -195,19 +206,39 @@ class GodunovStepper:
         first, count, nbr, geo = self.search.build(x[:m], h[:m], n)
         self.pair_count = self.search.pairs
         t0 = self.times.add("neighbours", t0)
-        if s.order == 2:
+        volumes(m, mass, rho, b["vol"])
+        if self.gradients:
             grads = b["grad_rho"], b["grad_p"], b["grad_v"]
-            sph_gradients(n, v, rho, pres, mass, first, count, nbr, geo, *grads)
+            if self.minv.shape[0] < n:
+                self.minv = np.zeros((n, d, d))
+            sph_gradients(n, v, rho, pres, mass, first, count, nbr, geo, s.half_step, self.minv, *grads)
             for g, kind in zip(grads, ("vector", "vector", "gradient")):
                 self._refresh(g, kind)
             t0 = self.times.add("gradients", t0)
         else:
             grads = self._no_gradients
+        half = (rho, pres, v)  # euler: never read
+        if s.half_step:
+            # The predictions use the plain gradients, the operators of the rates themselves (so
+            # a linear wave stays neutral); the slopes use the corrected ones (exact for linear
+            # fields, so the states of a smooth flow meet without a jump).
+            half = b["rho_h"], b["p_h"], b["v_h"]
+            if self.strength:
+                deviator_divergence(n, rho, b["vol"], first, count, nbr, geo, b["tau"], self.acc_dev)
+                if not self.kernel_switch:
+                    half_step_stress(n, grads[2], mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p,
+                                     b["tau"], dt, b["tau_new"])
+            half_step_states(n, dt, v, rho, pres, c, grads[1], grads[2], self.acc_dev, *half)
+            for f, kind in zip(half, ("scalar", "scalar", "vector")):
+                self._refresh(f, kind)
+            correct_gradients(n, self.minv, *grads)
+            for g, kind in zip(grads, ("vector", "vector", "gradient")):
+                self._refresh(g, kind)
+            t0 = self.times.add("gradients", t0)
         if self.star.shape[0] < nbr.shape[0]:
             self.star = np.empty((nbr.shape[0], 2))
         pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, self.search.block, nbr, geo, s.order,
-                     s.riemann, dt, *grads, self.star)
-        volumes(m, mass, rho, b["vol"])
+                     s.riemann, dt, *grads, s.half_step, *half, self.star)
         godunov_rates(n, v, rho, b["vol"], first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
         hydrodynamic_update(n, dt, v, p.e, rho, h, self.acc, self.de_dt, self.drho_dt, self.dh_dt,
@@ -224,7 +255,10 @@ class GodunovStepper:
         self.times.add("update", t0)
 
     def _deviatoric_stage(self, dt, rows, first, count, nbr, geo) -> None:
-        """Section 6.2: stress predictor, its forces and work, then the final stress."""
+        """Section 6.2: stress predictor, its forces and work, then the final stress. With
+        "hancock" the predictor goes half a step (from L^n, or from L(v~) with the kernel switch),
+        returned to the yield surface, at the half-step positions; without the switch it was made
+        from the gradients in step()."""
         s, mt, p, b = self.scheme, self.materials, self.p, self._buf
         n = p.n
         v, rho, mat, tau, vol = b["v"], b["rho"], b["mat"], b["tau"], b["vol"]
@@ -232,13 +266,17 @@ class GodunovStepper:
         volumes(rows, b["m"], rho, vol)  # with rho~: fixed through the stage
         if self.kernel_switch:
             x_dev = b["x_dev"]
-            predicted_positions(n, dt, b["x"], v, x_dev)  # eq (29)
+            predicted_positions(n, 0.5 * dt if s.half_step else dt, b["x"], v, x_dev)  # eq (29)
             self._refresh(x_dev, "position")
             if self.geo_dev.shape[0] < geo.shape[0]:
                 self.geo_dev = np.empty_like(geo)
             geo = self.geo_dev
             pair_geometry(n, x_dev, b["h"], s.deviatoric_kernel, first, count, nbr, geo)  # eq (30)
-        stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, tau_new)
+            if s.half_step:
+                stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, 0.5 * dt, tau_new)
+                return_predictor(n, mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p, tau_new)
+        if not s.half_step:
+            stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, tau_new)
         self._refresh(tau_new, "deviator")
         deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, self.v_old, v,
                                 v_half, v_tc)
@@ -246,4 +284,5 @@ class GodunovStepper:
         self._refresh(v_half, "vector")
         self._refresh(v_tc, "vector")
         work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, mat,
-                                  mt.shear_modulus, mt.yield_stress, mt.hardening, tau, p.eps_p)
+                                  mt.shear_modulus, mt.yield_stress, mt.hardening, tau_new if s.half_step else tau,
+                                  tau, p.eps_p, p.w_p)

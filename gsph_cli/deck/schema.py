@@ -81,6 +81,19 @@ SCHEME = Section(
         "energy": Value("str", "Energy update: 'conservative' uses the time-centred velocity in the energy rate "
                         "(total energy conserved to round-off); 'literal' is eq (28) as printed.",
                         default="conservative", choices=("conservative", "literal")),
+        "time_integration": Value("str", "Time integration of the split step: 'euler', the paper's update "
+                                  "(rates and Riemann states at t^n, the MUSCL states shifted by c dt, the stress "
+                                  "predictor of eq (32) over dt), first order in dt; 'hancock', second order in "
+                                  "dt: the Riemann states and the deviatoric force's stress predicted to "
+                                  "t^n + dt/2 from the particle gradients (the predictor returned to the yield "
+                                  "surface).",
+                                  choices=("euler", "hancock"),
+                                  default=Derived("hancock with reconstruction = 2 and a material with "
+                                                  "strength, else euler",
+                                                  lambda root, path: "hancock"
+                                                  if root["scheme"]["reconstruction"] == 2 and any(
+                                                      "strength" in m for m in root["materials"].values())
+                                                  else "euler")),
         "h_max_factor": Value("float", "Upper bound on h as a multiple of each particle's initial h (keeps the "
                               "neighbour search linear when debris expands).", default=4.0, check=at_least(1.0)),
     },
@@ -166,6 +179,25 @@ CYLINDER = Section(
 )
 
 
+SINE_MODE = Section(
+    "A sinusoidal mode: v += amplitude * sin(2 pi x[axis] / wavelength + phase).",
+    {
+        "amplitude": Value("vector", "Velocity amplitude, one component per dimension.", unit="m/s"),
+        "axis": Value("int", "The axis the mode varies along: 0 = x, 1 = y, 2 = z.", choices=(0, 1, 2)),
+        "wavelength": Value("float", "Wavelength.", unit="m", check=greater(0.0)),
+        "phase": Value("float", "Phase at x[axis] = 0.", unit="rad", default=0.0),
+    },
+)
+
+RIGID_ROTATION = Section(
+    "A rigid rotation (2D, 3D): v += omega x (x - centre).",
+    {
+        "centre": Value("vector", "A point of the rotation axis, one component per dimension.", unit="m"),
+        "omega": Value("vector", "Angular velocity [wx, wy, wz]; in 2D only wz may be non-zero.", unit="rad/s"),
+    },
+)
+
+
 def _zero_velocity(root, path):
     return [0.0] * root["case"]["dimension"]
 
@@ -192,6 +224,8 @@ BODY = Section(
                        "(an inclusion, a hot spot); otherwise overlapping bodies are refused.", default=False),
         "velocity": Value("vector", "Initial velocity.", unit="m/s",
                           default=Derived("zero vector", _zero_velocity)),
+        "velocity_field": Variant("A velocity that varies in space, added to `velocity`, chosen by `kind`.",
+                                  {"sine": SINE_MODE, "rotation": RIGID_ROTATION}, required=False),
     },
 )
 

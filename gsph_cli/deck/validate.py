@@ -272,6 +272,30 @@ def resolve(data: dict, source: str = "") -> dict:
     return resolved
 
 
+def _check_velocity_field(field: dict | None, dim: int, path: tuple, r: _Resolver) -> None:
+    """A velocity field's vectors and axis fit the dimension."""
+    if field is None:
+        return
+    s = "s" if dim > 1 else ""
+    if field["kind"] == "sine":
+        if len(field["amplitude"]) != dim:
+            r.fail(path + ("amplitude",), f"must have {dim} component{s} (case.dimension = {dim}), "
+                                          f"got {show(field['amplitude'])}")
+        if field["axis"] >= dim:
+            r.fail(path + ("axis",), f"must be below case.dimension = {dim}, got {show(field['axis'])}")
+        return
+    if dim == 1:
+        r.fail(path + ("kind",), "a rotation needs case.dimension 2 or 3, got dimension 1")
+        return
+    if len(field["centre"]) != dim:
+        r.fail(path + ("centre",), f"must have {dim} components (case.dimension = {dim}), "
+                                   f"got {show(field['centre'])}")
+    if len(field["omega"]) != 3:
+        r.fail(path + ("omega",), f"must have 3 components [wx, wy, wz], got {show(field['omega'])}")
+    elif dim == 2 and (field["omega"][0] != 0.0 or field["omega"][1] != 0.0):
+        r.fail(path + ("omega",), f"in 2D only wz may be non-zero, got {show(field['omega'])}")
+
+
 def _check_consistency(deck: dict, r: _Resolver) -> None:
     """Rules that tie several keys together."""
     dim = deck["case"]["dimension"]
@@ -316,6 +340,7 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
                 r.fail(path + ("spacing",), f"is larger than the cylinder, got {show(body['spacing'])}")
         if shape["kind"] == "sphere" and body["spacing"] > 2.0 * shape["radius"]:
             r.fail(path + ("spacing",), f"is larger than the sphere's diameter, got {show(body['spacing'])}")
+        _check_velocity_field(body.get("velocity_field"), dim, path + ("velocity_field",), r)
         if body.get("pressure") is not None and body.get("internal_energy") is not None:
             r.fail(path, "give pressure or internal_energy, not both")
         material = materials.get(body["material"])

@@ -124,6 +124,16 @@ def radial_return(tau, yield_stress, shear_modulus, hardening):
 
 
 @njit(cache=True)
+def return_with_work(tau, yield_stress, shear_modulus, hardening, rho):
+    """radial_return of the trial tau in place; returns (d_eps_p, w), w the elastic energy per
+    unit mass the return removed, (tau_trial : tau_trial - tau : tau) / (4 G rho): the plastic
+    work as the scheme's own energy counts it (its stored shear energy is tau : tau / (4 G rho))."""
+    before = double_dot(tau, tau)
+    d_eps_p = radial_return(tau, yield_stress, shear_modulus, hardening)
+    return d_eps_p, (before - double_dot(tau, tau)) / (4.0 * shear_modulus * rho)
+
+
+@njit(cache=True)
 def cauchy_stress(tau, p, out):
     """Eq (27): sigma^ab = tau^ab - P delta^ab. ``out`` may be ``tau``."""
     for a in range(3):

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from gsph_cli import __version__
+from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
@@ -32,7 +33,7 @@ EXIT_UNSTABLE = 3
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 # What a step changes; kept from the step before so an unstable step can be undone.
-_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p")
+_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p")
 _DIAGNOSED = 10  # offending particles listed in a diagnosis
 _PROBE_HALVINGS = 30
 _RETRIES = 10  # halvings of a rejected step before the run is declared unstable
@@ -73,6 +74,7 @@ class RunResult:
     conservation: dict
     files: list = field(default_factory=list)
     diagnosis: dict | None = None
+    energy_budget: dict = field(default_factory=dict)
     steps_taken: int = 0  # steps of this invocation (a restart starts from a later step)
     rejected_steps: int = 0  # steps that spoiled the state and were retried at half the size
 
@@ -88,7 +90,8 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     n, d = p.n, p.dimension
     vel = np.zeros((n, 3))
     vel[:, :d] = p.v
-    extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1")] if strength else []
+    extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1"),
+             Field("plastic_work", p.w_p, "J/kg")] if strength else []
     return p.x, extra + [
         Field("velocity", vel, "m/s"),
         Field("density", p.rho, "kg/m^3"),
@@ -115,7 +118,8 @@ def particles_from_snapshot(snap: dict, dimension: int) -> Particles:
         mat=f["material_id"].astype(np.int32), body=f["body_id"].astype(np.int32),
         pid=f["particle_id"].astype(np.int64), h0=f["initial_smoothing_length"].copy(),
         tau=f["stress_deviator"].copy() if "stress_deviator" in f else np.zeros((n, 3, 3)),
-        eps_p=f["plastic_strain"].copy() if "plastic_strain" in f else np.zeros(n))
+        eps_p=f["plastic_strain"].copy() if "plastic_strain" in f else np.zeros(n),
+        w_p=f["plastic_work"].copy() if "plastic_work" in f else np.zeros(n))
 
 
 def next_output_time(t: float, every: float) -> float:
@@ -130,15 +134,23 @@ class History:
     history.csv beside the snapshots: a time history finer than the snapshot cadence."""
 
     COLUMNS = ("time", "step", "dt", "kinetic_energy", "internal_energy", "total_energy",
-               "max_pressure", "min_pressure")
+               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation")
 
-    def __init__(self, rows=None):
+    def __init__(self, shear_modulus: np.ndarray, rows=None):
+        self.shear_modulus = shear_modulus
         self.rows: list[tuple] = list(rows or [])
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
-        kinetic = 0.5 * float(np.sum(p.m * np.einsum("ij,ij->i", p.v, p.v)))
-        internal = float(np.sum(p.m * p.e))  # not np.dot: BLAS threads (gsph_cli/__init__.py)
-        self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min())))
+        """One row; the energy budget (analysis.energy) against the first row's."""
+        kinetic, internal, plastic, shear = self.parts = energy_parts(p, self.shear_modulus)
+        start = (self.rows[0][4], self.rows[0][8], self.rows[0][9]) if self.rows else (internal, plastic, shear)
+        self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min()),
+                          plastic, shear, numerical_dissipation(internal, plastic, shear, start)))
+
+    def budget(self) -> dict:
+        """The energy budget of the last row against the first (summary.json)."""
+        first = self.rows[0]
+        return budget(self.parts, (first[3], first[4], first[8], first[9]))
 
     def csv(self) -> str:
         lines = [",".join(self.COLUMNS)]
@@ -146,16 +158,17 @@ class History:
         return "\n".join(lines) + "\n"
 
     @staticmethod
-    def read(path: Path, up_to_step: int) -> "History":
+    def read(path: Path, up_to_step: int, shear_modulus: np.ndarray) -> "History":
         """The rows of an earlier run's history.csv up to a step (for a restart)."""
         rows = []
         if path.exists():
             for line in path.read_text().splitlines()[1:]:
                 values = line.split(",")
                 step = int(values[1])
-                if step <= up_to_step:
-                    rows.append(tuple(int(v) if k == 1 else float(v) for k, v in enumerate(values)))
-        return History(rows)
+                if step <= up_to_step:  # (a history of an older version lacks the budget: NaN)
+                    row = tuple(int(v) if k == 1 else float(v) for k, v in enumerate(values))
+                    rows.append(row + (float("nan"),) * (len(History.COLUMNS) - len(row)))
+        return History(shear_modulus, rows)
 
 
 @dataclass(frozen=True)
@@ -194,8 +207,9 @@ class Simulation:
         self.first_step = self.steps
         self.dt = 0.0
         self.initial = restart.initial if restart else Totals.of(self.particles)
-        self.history = History.read(self.out_dir / "history.csv", self.steps) if restart and self.out_dir \
-            else History()
+        shear = case.materials.shear_modulus
+        self.history = History.read(self.out_dir / "history.csv", self.steps, shear) if restart and self.out_dir \
+            else History(shear)
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.signal_received = None
@@ -410,7 +424,8 @@ class Simulation:
         return RunResult(status, code, self.steps, self.t, self.particles.n, wall,
                          dict(self.stepper.times.seconds), conservation,
                          [str(f) for f in self.series.files] if self.series else [], diagnosis,
-                         steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps)
+                         steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps,
+                         energy_budget=self.history.budget())
 
 
 def _subset(p: Particles, k: int) -> Particles:
