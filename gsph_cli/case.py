@@ -68,6 +68,7 @@ def build_case(deck: dict) -> Case:
         conservative_energy=s["energy"] == "conservative",
         h_max_factor=s["h_max_factor"],
         half_step=s["kind"] == "gsph" and s["time_integration"] == "hancock",
+        axisymmetric=deck["case"]["geometry"] == "rz",
     )
     o = deck["output"]
     output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]))
@@ -84,11 +85,15 @@ def build_case(deck: dict) -> Case:
         scheme=scheme,
         materials=material_table(deck["materials"]),
         body_names=tuple(b["name"] for b in deck["bodies"]),
-        walls=wall_planes(deck["walls"]),
+        walls=wall_planes(deck["walls"] + ([AXIS] if deck["case"]["geometry"] == "rz" else [])),
         periodic=tuple(Periodic(b["axis"], b["min"], b["max"]) for b in deck["periodic"]),
         output=output,
         deck=deck,
     )
+
+
+# rz: the axis is a mirror, a wall at r = 0 facing +r (physics.axisymmetric).
+AXIS = {"point": [0.0, 0.0], "normal": [1.0, 0.0]}
 
 
 def wall_planes(walls: list) -> tuple[np.ndarray, np.ndarray] | None:
@@ -179,6 +184,14 @@ def _cylinder_points(shape: dict, spacing: float) -> np.ndarray:
     return np.array(shape["base"]) + s[:, None] * axis + a[:, None] * e1 + b[:, None] * e2
 
 
+def particle_masses(rho: np.ndarray, x: np.ndarray, spacing: float, deck: dict) -> np.ndarray:
+    """rho dx^d; in rz the mass per radian of a lattice cell, rho r dx^2 (exact for a cell:
+    the integral of r dr over it is r_centre dx)."""
+    if deck["case"]["geometry"] == "rz":
+        return rho * x[:, 0] * spacing**2
+    return rho * spacing ** deck["case"]["dimension"]
+
+
 def initial_velocity(body: dict, x: np.ndarray) -> np.ndarray:
     """The body's uniform velocity plus its velocity field at the particle positions x."""
     v = np.tile(np.array(body["velocity"], dtype=float), (len(x), 1))
@@ -219,6 +232,8 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
     parts = []
     for b, body in enumerate(deck["bodies"]):
         pts = lattice_points(body["shape"], body["spacing"], dim)
+        if deck["case"]["geometry"] == "rz":  # the meridian half-plane (a ball's disc is centred on the axis)
+            pts = pts[pts[:, 0] > 0.0]
         n = len(pts)
         if n == 0:
             raise DeckError([DeckIssue(f"bodies.{b}.spacing", f"no lattice cell centre falls inside the shape, "
@@ -238,7 +253,7 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
                     part[key] = part[key][keep]
         parts.append(dict(
             x=pts, v=initial_velocity(body, pts), rho=rho, e=e,
-            h=np.full(n, h_factor * body["spacing"]), m=rho * body["spacing"] ** dim,
+            h=np.full(n, h_factor * body["spacing"]), m=particle_masses(rho, pts, body["spacing"], deck),
             mat=np.full(n, k, dtype=np.int32), body=np.full(n, b, dtype=np.int32)))
     cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     _refuse_overlaps(cat["x"], cat["body"], np.concatenate(

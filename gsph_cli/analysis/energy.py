@@ -2,7 +2,7 @@
 
 The scheme conserves kinetic + internal energy to round-off, so every joule the run heats
 is in the internal energy. The budget splits the change of internal energy into
-- plastic work: the elastic energy the radial returns removed (Particles.w_p);
+- plastic work: the integral of Y d eps_p over the returns (Particles.w_p);
 - elastic shear energy: the stored deviatoric energy tau : tau / (4 G rho) per unit mass;
 - the rest: everything else the internal energy gained, the heat of the scheme's numerical
   dissipation (the Riemann solver's, artificial viscosity's), with the volumetric elastic

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
+from gsph_cli.physics.axisymmetric import hoop_strain_rate, hoop_stress_acceleration, radius_of
 from gsph_cli.physics.strength import (deviatoric_stress_rate, flow_stress, radial_return, return_with_work,
                                        stress_update)
 
@@ -32,6 +33,33 @@ def volumes(rows, m, rho, vol):
     """V_j = m_j / rho_j, once per row (ghosts included) instead of once per pair."""
     for j in prange(rows):
         vol[j] = m[j] / rho[j]
+
+
+@njit(cache=True, parallel=True)
+def areas(rows, m, rho, x, h, radius, vol):
+    """rz: radius_j = |r_j| floored (physics.axisymmetric) and the planar area A_j = m_j / (rho_j
+    radius_j), the V_j of the (r, z) sums, once per row (ghosts included)."""
+    for j in prange(rows):
+        radius[j] = radius_of(x[j, 0], h[j])
+        vol[j] = m[j] / (rho[j] * radius[j])
+
+
+@njit(cache=True, parallel=True)
+def r_weighted(rows, x, rho, radius, tau, tau_w, rho_w):
+    """rz: tau_w = r tau (signed r: a ghost across the axis carries -r) and rho_w = rho radius,
+    the stress and the density of the r-weighted planar force and work sums."""
+    for j in prange(rows):
+        rho_w[j] = rho[j] * radius[j]
+        for a in range(3):
+            for b in range(3):
+                tau_w[j, a, b] = x[j, 0] * tau[j, a, b]
+
+
+@njit(cache=True, parallel=True)
+def hoop_accelerations(n, tau, rho, radius, out):
+    """rz: -tau_tt / (rho r), the hoop term of the deviatoric force along r."""
+    for i in prange(n):
+        out[i] = hoop_stress_acceleration(tau[i, 2, 2], rho[i], radius[i])
 
 
 @njit(cache=True, inline="always")
@@ -67,8 +95,9 @@ def velocity_gradient(i, v, vol, first, count, nbr, geo, L):
 
 
 @njit(cache=True, parallel=True)
-def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau, dt, tau_new):
-    """tau~ = tau^n + dt tau_dot(tau^n, L(v~)), eqs (31)-(32); zero without strength."""
+def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau, dt, rz, radius, tau_new):
+    """tau~ = tau^n + dt tau_dot(tau^n, L(v~)), eqs (31)-(32); zero without strength. In rz, L
+    has the hoop strain rate v_r / r as L_tt."""
     for blk in prange((n + _BLOCK - 1) // _BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
@@ -78,6 +107,8 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
             G = shear_modulus[mat[i]]
             if G > 0.0:
                 velocity_gradient(i, v, vol, first, count, nbr, geo, L)
+                if rz:
+                    L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, dt, tau_new[i])
             else:
@@ -87,7 +118,8 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
 
 
 @njit(cache=True, parallel=True)
-def half_step_stress(n, grad_v, mat, shear_modulus, yield_stress, hardening, eps_p, tau, dt, tau_half):
+def half_step_stress(n, grad_v, v, mat, shear_modulus, yield_stress, hardening, eps_p, tau, dt, rz, radius,
+                     tau_half):
     """time_integration = "hancock": the stress of the deviatoric force, predicted to t + dt/2,
     tau_h = tau^n + (dt/2) tau_dot(tau^n, L^n) (eqs 31-32 over half a step) and returned to the
     yield surface of eps_p^n (a trial return: eps_p is not changed). L^n is the velocity gradient
@@ -106,6 +138,8 @@ def half_step_stress(n, grad_v, mat, shear_modulus, yield_stress, hardening, eps
                 for a in range(d):
                     for b in range(d):
                         L[a, b] = grad_v[i, a, b]
+                if rz:
+                    L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, 0.5 * dt, tau_half[i])
                 trial_return(tau_half[i], yield_stress[k], hardening[k], G, eps_p[i])
@@ -162,12 +196,13 @@ def deviator_divergence(n, rho, vol, first, count, nbr, geo, tau, acc):
 
 
 @njit(cache=True, parallel=True)
-def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conservative_energy, v_old, v, v_half,
-                            v_tc):
+def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, hoop, dt, conservative_energy, v_old, v,
+                            v_half, v_tc):
     """a'_i = (1/rho_i) sum_j V_j (tau_i + tau_j) . grad_i W_ij, eq (33) with the factor 2
     the printed tau_av form lacks; then v^{n+1} = v~ + dt a' (eq 34), v_half = the velocity
     of the work term: (v~ + v^{n+1}) / 2, or v~ with the literal energy update, and
-    v_tc = (v^n + v^{n+1}) / 2 for the stress corrector."""
+    v_tc = (v^n + v^{n+1}) / 2 for the stress corrector. In rz, rho and tau are r-weighted
+    (r_weighted) and hoop[i] (hoop_accelerations) adds along r; zeros otherwise."""
     d = v.shape[1]
     for i in prange(n):
         # Written out per dimension, with tau_i in registers (as velocity_gradient).
@@ -192,7 +227,7 @@ def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, dt, conser
                 s2 += (ti20 + tau[j, 2, 0]) * g0
                 s2 += (ti21 + tau[j, 2, 1]) * g1
                 s2 += (ti22 + tau[j, 2, 2]) * g2
-        s = (s0, s1, s2)
+        s = (s0 + hoop[i] * rho[i], s1, s2)
         for a in range(d):
             v_tilde = v[i, a]
             v[i, a] = v_tilde + dt * (s[a] / rho[i])
@@ -238,25 +273,30 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 
 
 @njit(cache=True, parallel=True)
-def work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, e, mat,
-                              shear_modulus, yield_stress, hardening, tau_spin, tau, eps_p, w_p):
+def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, hoop, dt, e,
+                              mat, shear_modulus, yield_stress, hardening, tau_spin, rz, radius, tau, eps_p, w_p):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
     the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
     (section 6.2, after eq 34). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
     paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
-    updated in place. w_p accumulates the plastic work of the returns (return_with_work)."""
+    updated in place. w_p accumulates the plastic work of the returns (return_with_work). In rz
+    the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
+    L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
     for blk in prange((n + _BLOCK - 1) // _BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
         for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
-            e[i] += dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_new) / rho[i])
+            e[i] += dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_w) / rho_w[i]
+                          - hoop[i] * v_half[i, 0])
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:
                 velocity_gradient(i, v_tc, vol, first, count, nbr, geo, L)
+                if rz:
+                    L[2, 2] = hoop_strain_rate(v_tc[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, dt, tau[i])
                 y = flow_stress(yield_stress[k], hardening[k], eps_p[i])

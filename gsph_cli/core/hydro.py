@@ -16,6 +16,8 @@ from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressu
                                              hancock_right_state, muscl_left_state, muscl_right_state,
                                              van_leer_slope)
 from gsph_cli.physics.eos import IDEAL_GAS, eos_shock_parameters
+from gsph_cli.physics.axisymmetric import (acoustic_mean_pressure, hoop_density_rate, hoop_pressure_acceleration,
+                                            hoop_strain_rate, pair_dissipation_radius, pair_radius)
 from gsph_cli.physics.gradient_correction import moment_inverse
 from gsph_cli.physics.riemann import exact_ideal_gas
 from gsph_cli.physics.two_shock import two_shock
@@ -30,8 +32,9 @@ _BLOCK = 256
 
 
 @njit(cache=True, parallel=True)
-def sph_gradients(n, v, rho, p, m, first, count, nbr, geo, corrected, minv, grad_rho, grad_p, grad_v):
-    """grad Q_i = sum_j (m_j / rho_j) (Q_j - Q_i) grad_i W_ij for Q = rho, P, v, eq (21).
+def sph_gradients(n, v, rho, p, vol, first, count, nbr, geo, corrected, minv, grad_rho, grad_p, grad_v):
+    """grad Q_i = sum_j V_j (Q_j - Q_i) grad_i W_ij for Q = rho, P, v, eq (21); V_j = m_j / rho_j
+    (vol; in rz the planar area, and these are the (r, z) derivatives).
 
     With `corrected`, also the inverse moment of the same sum (physics.gradient_correction)
     into minv[i], for correct_gradients; minv is not touched otherwise."""
@@ -48,7 +51,7 @@ def sph_gradients(n, v, rho, p, m, first, count, nbr, geo, corrected, minv, grad
                     mom[a, b] = 0.0
             for k in range(first[i], first[i] + count[i]):
                 j = nbr[k]
-                w = m[j] / rho[j] * geo[k, GEO_DWDR]  # V_j dW/dr
+                w = vol[j] * geo[k, GEO_DWDR]  # V_j dW/dr
                 drho = rho[j] - rho[i]
                 dp = p[j] - p[i]
                 for b in range(d):
@@ -101,14 +104,14 @@ def _right_multiply(g, i, inv, d, row):
 
 
 @njit(cache=True, parallel=True)
-def half_step_states(n, dt, v, rho, p, c, grad_p, grad_v, acc_dev, rho_h, p_h, v_h):
+def half_step_states(n, dt, v, rho, p, c, grad_p, grad_v, acc_dev, rz, radius, rho_h, p_h, v_h):
     """Each particle's rho, P and v predicted to t + dt/2 from its gradients (Hancock):
     rho_h = rho - (dt/2) rho div v, P_h = P - (dt/2) rho c^2 div v,
     v_h = v + (dt/2) (-grad P / rho + a_dev), a_dev the deviatoric acceleration at t
-    (zeros without strength)."""
+    (zeros without strength); in rz div v has the hoop term v_r / r."""
     d = v.shape[1]
     for i in prange(n):
-        div_v = 0.0
+        div_v = hoop_strain_rate(v[i, 0], radius[i]) if rz else 0.0
         for a in range(d):
             div_v += grad_v[i, a, a]
         rho_h[i] = half_step_density(rho[i], div_v, dt)
@@ -181,15 +184,17 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     ka, kb = mat[i], mat[j]
-    return _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
-                         mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+    p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                                   mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+    return p_star, u_star, acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r)
 
 
 @njit(cache=True, parallel=True)
 def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo, order, solver, dt,
-                 grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h, star):
+                 grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h, rz, star):
     """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j, and
-    stored at the pair's entry in both lists (star[k] = [P*, u*]). Race-free: an entry of j's
+    stored at the pair's entry in both lists (star[k] = [P*, u*], and in rz the acoustic mean
+    pressure of the states as star[k, 2]). Race-free: an entry of j's
     list is written only by the pair's lower end, once. The lists are walked stencil cell by
     stencil cell (block), which tells mirror_entry where in j's list to look."""
     for i in prange(n):
@@ -198,25 +203,33 @@ def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo,
                 j = nbr[k]
                 if j < i:
                     continue
-                p_star, u_star = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver,
-                                            grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
+                p_star, u_star, p_mean = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt,
+                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
                 star[k, 0] = p_star
                 star[k, 1] = u_star
+                if rz:
+                    star[k, 2] = p_mean
                 if j < n:  # a ghost has no list
                     km = mirror_entry(j, i, o, first, block, nbr)
                     star[km, 0] = p_star
                     star[km, 1] = u_star
+                    if rz:
+                        star[km, 2] = p_mean
 
 
 @njit(cache=True, parallel=True)
-def godunov_rates(n, v, rho, vol, first, count, nbr, geo, star, drho_dt, acc, de_dt):
+def godunov_rates(n, v, rho, p, vol, first, count, nbr, geo, star, rz, x, radius, drho_dt, acc, de_dt):
     """The GSPH Euler equations with Riemann fluxes, eq (20).
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
     dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr; P* and u*
-    from pair_riemann, posed along n_ab of the lower index a: v*_ij = u* if i < j, else -u*."""
+    from pair_riemann, posed along n_ab of the lower index a: v*_ij = u* if i < j, else -u*.
+
+    rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
+    rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
+    +P / (rho r) along r and its work -(P / rho) v_r / r."""
     d = v.shape[1]
     for i in prange(n):
         sum_rho = 0.0
@@ -230,6 +243,10 @@ def godunov_rates(n, v, rho, vol, first, count, nbr, geo, star, drho_dt, acc, de
             n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
             n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
             p_star = star[k, 0]
+            if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
+                p_mean = star[k, 2]
+                p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
+                          + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
             v_star = star[k, 1] if i < j else -star[k, 1]
             v_ir = project(v, i, n0, n1, n2, d)
             dwdr = geo[k, GEO_DWDR]
@@ -240,6 +257,14 @@ def godunov_rates(n, v, rho, vol, first, count, nbr, geo, star, drho_dt, acc, de
             a0 += f * n0
             a1 += f * n1
             a2 += f * n2
+        if rz:  # the weighted sums over rho_i r_i, then the hoop terms
+            r_i = radius[i]
+            a_hoop = hoop_pressure_acceleration(p[i], rho[i], r_i)
+            acc[i, 0] = a0 / r_i + a_hoop
+            acc[i, 1] = a1 / r_i
+            drho_dt[i] = 2.0 * rho[i] * sum_rho + hoop_density_rate(rho[i], v[i, 0], r_i)
+            de_dt[i] = 2.0 / rho[i] * sum_e / r_i - a_hoop * v[i, 0]
+            continue
         acc[i, 0] = a0
         if d > 1:
             acc[i, 1] = a1

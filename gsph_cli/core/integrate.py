@@ -4,6 +4,7 @@ import math
 
 from numba import njit, prange
 
+from gsph_cli.physics.axisymmetric import hoop_density_rate
 from gsph_cli.physics.eos import eos_pressure, eos_sound_speed
 from gsph_cli.physics.strength import longitudinal_wave_speed
 
@@ -35,14 +36,17 @@ def smoothing_length_rate(h, rho, drho_dt, d):
 
 
 @njit(cache=True, parallel=True)
-def hydrodynamic_update(n, dt, v, e, rho, h, acc, de_dt, drho_dt, dh_dt, conservative_energy, v_old):
+def hydrodynamic_update(n, dt, v, e, rho, h, acc, de_dt, drho_dt, dh_dt, conservative_energy, v_old, rz, radius):
     """v~ = v + dt a, e~ = e + dt de/dt, rho~ = rho + dt drho/dt, eq (28); dh/dt from eq (36)
     at the state n (h itself moves with the positions at the end of the step); v_old keeps
     v^n for the time-centred velocities.
 
     With conservative_energy the energy rate is taken with the time-centred
     velocity (v^n + v~)/2 instead of v^n. For eq (20) that changes de/dt by exactly
-    -(dt/2)|a|^2, which makes the step conserve total energy to round-off."""
+    -(dt/2)|a|^2, which makes the step conserve total energy to round-off.
+
+    In rz, h follows the planar (meridian-plane) compression: the hoop part of drho/dt is
+    taken out (the in-plane spacing does not feel it)."""
     d = v.shape[1]
     for i in prange(n):
         a2 = 0.0
@@ -54,7 +58,11 @@ def hydrodynamic_update(n, dt, v, e, rho, h, acc, de_dt, drho_dt, dh_dt, conserv
         if conservative_energy:
             de -= 0.5 * dt * a2
         e[i] += dt * de
-        dh_dt[i] = smoothing_length_rate(h[i], rho[i], drho_dt[i], d)
+        if rz:
+            dh_dt[i] = smoothing_length_rate(h[i], rho[i], drho_dt[i] - hoop_density_rate(rho[i], v_old[i, 0],
+                                                                                          radius[i]), d)
+        else:
+            dh_dt[i] = smoothing_length_rate(h[i], rho[i], drho_dt[i], d)
         rho[i] += dt * drho_dt[i]
 
 

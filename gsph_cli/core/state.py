@@ -23,7 +23,7 @@ class Particles:
     h0: np.ndarray  # initial smoothing length, for the bound on h [m]
     tau: np.ndarray  # deviatoric stress, full symmetric 3x3 per particle [Pa]
     eps_p: np.ndarray  # accumulated plastic strain
-    w_p: np.ndarray  # plastic work per unit mass: the elastic energy the returns removed [J/kg]
+    w_p: np.ndarray  # plastic work per unit mass, the integral of Y d eps_p / rho [J/kg]
 
     @property
     def n(self) -> int:

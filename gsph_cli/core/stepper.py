@@ -25,8 +25,9 @@ import numpy as np
 
 from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.hydro import correct_gradients, godunov_rates, half_step_states, pair_riemann, sph_gradients
-from gsph_cli.core.deviatoric import (deviator_divergence, deviatoric_acceleration, half_step_stress,
-                                      return_predictor, stress_predictor, volumes, work_and_stress_corrector)
+from gsph_cli.core.deviatoric import (areas, deviator_divergence, deviatoric_acceleration, half_step_stress,
+                                      hoop_accelerations, r_weighted, return_predictor, stress_predictor, volumes,
+                                      work_and_stress_corrector)
 from gsph_cli.core.integrate import (cfl_time_step, end_of_step_update, hydrodynamic_update, predicted_positions,
                                      update_pressure)
 from gsph_cli.core.neighbours import NeighbourSearch, cell_keys, pair_geometry
@@ -53,6 +54,7 @@ class SchemeConfig:
     conservative_energy: bool
     h_max_factor: float
     half_step: bool = False  # time_integration = "hancock": states and stress predicted to t + dt/2
+    axisymmetric: bool = False  # case.geometry = "rz": x = (r, z), masses per radian
 
 
 @dataclass
@@ -91,12 +93,20 @@ class GodunovStepper:
         self.de_dt = np.zeros(n)
         self.dh_dt = np.zeros(n)
         self.v_old = np.zeros((n, d))
-        self.star = np.zeros((0, 2))  # P*, u* per neighbour entry, sized with the lists
+        self.star = np.zeros((0, 3 if scheme.axisymmetric else 2))  # P*, u* (rz: and P mean) per entry
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
         self.rows = n if self.boundaries is None else n + n // 8 + 64
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in _EXTENDED}
         self._views: dict = {}
         self._buf["vol"] = np.zeros(self.rows)
+        self.rz = scheme.axisymmetric
+        # rz: each row's floored radius; with strength the r-weighted stress and density of the
+        # force and work sums and the hoop acceleration (planar runs: tau itself, rho, zeros).
+        self._buf["radius"] = np.zeros(self.rows if self.rz else 1)
+        if self.rz and self.strength:
+            self._buf["tau_w"] = np.zeros((self.rows, 3, 3))
+            self._buf["rho_w"] = np.zeros(self.rows)
+        self.hoop = np.zeros(n if self.strength else 0)
         self.gradients = scheme.order == 2 or scheme.half_step
         if self.gradients:
             self._buf["grad_rho"] = np.zeros((self.rows, d))
@@ -206,12 +216,12 @@ class GodunovStepper:
         first, count, nbr, geo = self.search.build(x[:m], h[:m], n)
         self.pair_count = self.search.pairs
         t0 = self.times.add("neighbours", t0)
-        volumes(m, mass, rho, b["vol"])
+        self._volumes(m)
         if self.gradients:
             grads = b["grad_rho"], b["grad_p"], b["grad_v"]
             if self.minv.shape[0] < n:
                 self.minv = np.zeros((n, d, d))
-            sph_gradients(n, v, rho, pres, mass, first, count, nbr, geo, s.half_step, self.minv, *grads)
+            sph_gradients(n, v, rho, pres, b["vol"], first, count, nbr, geo, s.half_step, self.minv, *grads)
             for g, kind in zip(grads, ("vector", "vector", "gradient")):
                 self._refresh(g, kind)
             t0 = self.times.add("gradients", t0)
@@ -224,11 +234,15 @@ class GodunovStepper:
             # fields, so the states of a smooth flow meet without a jump).
             half = b["rho_h"], b["p_h"], b["v_h"]
             if self.strength:
-                deviator_divergence(n, rho, b["vol"], first, count, nbr, geo, b["tau"], self.acc_dev)
+                tau_w, rho_w = self._weighted(m, b["tau"], rho)
+                deviator_divergence(n, rho_w, b["vol"], first, count, nbr, geo, tau_w, self.acc_dev)
+                if self.rz:
+                    hoop_accelerations(n, b["tau"], rho, b["radius"], self.hoop)
+                    self.acc_dev[:, 0] += self.hoop
                 if not self.kernel_switch:
-                    half_step_stress(n, grads[2], mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p,
-                                     b["tau"], dt, b["tau_new"])
-            half_step_states(n, dt, v, rho, pres, c, grads[1], grads[2], self.acc_dev, *half)
+                    half_step_stress(n, grads[2], v, mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p,
+                                     b["tau"], dt, self.rz, b["radius"], b["tau_new"])
+            half_step_states(n, dt, v, rho, pres, c, grads[1], grads[2], self.acc_dev, self.rz, b["radius"], *half)
             for f, kind in zip(half, ("scalar", "scalar", "vector")):
                 self._refresh(f, kind)
             correct_gradients(n, self.minv, *grads)
@@ -236,13 +250,14 @@ class GodunovStepper:
                 self._refresh(g, kind)
             t0 = self.times.add("gradients", t0)
         if self.star.shape[0] < nbr.shape[0]:
-            self.star = np.empty((nbr.shape[0], 2))
+            self.star = np.empty((nbr.shape[0], 3 if self.rz else 2))
         pair_riemann(n, v, rho, pres, c, mat, mt.eos, mt.par, first, self.search.block, nbr, geo, s.order,
-                     s.riemann, dt, *grads, s.half_step, *half, self.star)
-        godunov_rates(n, v, rho, b["vol"], first, count, nbr, geo, self.star, self.drho_dt, self.acc, self.de_dt)
+                     s.riemann, dt, *grads, s.half_step, *half, self.rz, self.star)
+        godunov_rates(n, v, rho, pres, b["vol"], first, count, nbr, geo, self.star, self.rz, x, b["radius"],
+                      self.drho_dt, self.acc, self.de_dt)
         t0 = self.times.add("hydrodynamic", t0)
         hydrodynamic_update(n, dt, v, p.e, rho, h, self.acc, self.de_dt, self.drho_dt, self.dh_dt,
-                            s.conservative_energy, self.v_old)
+                            s.conservative_energy, self.v_old, self.rz, b["radius"])
         t0 = self.times.add("update", t0)
         if self.strength:
             self._refresh(v, "vector")
@@ -254,6 +269,23 @@ class GodunovStepper:
             self.boundaries.keep_inside(p)
         self.times.add("update", t0)
 
+    def _volumes(self, rows: int) -> None:
+        """V_j of the sums: m / rho, or in rz the planar area m / (rho r) (and the radii)."""
+        b = self._buf
+        if self.rz:
+            areas(rows, b["m"], b["rho"], b["x"], b["h"], b["radius"], b["vol"])
+        else:
+            volumes(rows, b["m"], b["rho"], b["vol"])
+
+    def _weighted(self, rows: int, tau: np.ndarray, rho: np.ndarray):
+        """The stress and density of the deviatoric force and work sums: in rz r tau and rho r
+        (physics.axisymmetric), else tau and rho themselves."""
+        if not self.rz:
+            return tau, rho
+        b = self._buf
+        r_weighted(rows, b["x"], rho, b["radius"], tau, b["tau_w"], b["rho_w"])
+        return b["tau_w"], b["rho_w"]
+
     def _deviatoric_stage(self, dt, rows, first, count, nbr, geo) -> None:
         """Section 6.2: stress predictor, its forces and work, then the final stress. With
         "hancock" the predictor goes half a step (from L^n, or from L(v~) with the kernel switch),
@@ -263,7 +295,7 @@ class GodunovStepper:
         n = p.n
         v, rho, mat, tau, vol = b["v"], b["rho"], b["mat"], b["tau"], b["vol"]
         tau_new, v_half, v_tc = b["tau_new"], b["v_half"], b["v_tc"]
-        volumes(rows, b["m"], rho, vol)  # with rho~: fixed through the stage
+        self._volumes(rows)  # with rho~: fixed through the stage
         if self.kernel_switch:
             x_dev = b["x_dev"]
             predicted_positions(n, 0.5 * dt if s.half_step else dt, b["x"], v, x_dev)  # eq (29)
@@ -273,16 +305,21 @@ class GodunovStepper:
             geo = self.geo_dev
             pair_geometry(n, x_dev, b["h"], s.deviatoric_kernel, first, count, nbr, geo)  # eq (30)
             if s.half_step:
-                stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, 0.5 * dt, tau_new)
+                stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, 0.5 * dt, self.rz,
+                                 b["radius"], tau_new)
                 return_predictor(n, mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p, tau_new)
         if not s.half_step:
-            stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, tau_new)
+            stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, self.rz, b["radius"],
+                             tau_new)
         self._refresh(tau_new, "deviator")
-        deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau_new, dt, s.conservative_energy, self.v_old, v,
-                                v_half, v_tc)
+        tau_w, rho_w = self._weighted(rows, tau_new, rho)
+        if self.rz:
+            hoop_accelerations(n, tau_new, rho, b["radius"], self.hoop)
+        deviatoric_acceleration(n, rho_w, vol, first, count, nbr, geo, tau_w, self.hoop, dt, s.conservative_energy,
+                                self.v_old, v, v_half, v_tc)
         self._refresh(v, "vector")
         self._refresh(v_half, "vector")
         self._refresh(v_tc, "vector")
-        work_and_stress_corrector(n, v_half, v_tc, rho, vol, first, count, nbr, geo, tau_new, dt, p.e, mat,
-                                  mt.shear_modulus, mt.yield_stress, mt.hardening, tau_new if s.half_step else tau,
-                                  tau, p.eps_p, p.w_p)
+        work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, self.hoop,
+                                  dt, p.e, mat, mt.shear_modulus, mt.yield_stress, mt.hardening,
+                                  tau_new if s.half_step else tau, self.rz, b["radius"], tau, p.eps_p, p.w_p)

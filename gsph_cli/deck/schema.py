@@ -36,7 +36,11 @@ CASE = Section(
     "What is simulated and for how long.",
     {
         "name": Value("str", "Case name; names the default output folder.", check=identifier),
-        "dimension": Value("int", "Number of space dimensions (2 = plane strain).", choices=(1, 2, 3)),
+        "dimension": Value("int", "Number of space dimensions (2 = plane strain, or the meridian plane of "
+                           "geometry = rz).", choices=(1, 2, 3)),
+        "geometry": Value("str", "'cartesian', or 'rz': axisymmetric, with dimension = 2, coordinates (r, z), "
+                          "r >= 0, the axis at r = 0 a mirror, particle masses per radian (rho r dx^2), "
+                          "GSPH only.", default="cartesian", choices=("cartesian", "rz")),
         "t_end": Value("float", "Simulated end time.", unit="s", check=greater(0.0)),
         "dt_min_fraction": Value("float", "The run stops as unstable when the time step falls below this "
                                  "fraction of the first one.", default=1e-4, check=open_interval(0.0, 1.0)),

@@ -272,6 +272,32 @@ def resolve(data: dict, source: str = "") -> dict:
     return resolved
 
 
+def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
+    """rz: the meridian plane of a 2D GSPH run; bodies at r >= 0, walls normal to z or r, no
+    periodic r."""
+    if deck["case"]["dimension"] != 2:
+        r.fail(("case", "geometry"), f"rz needs case.dimension = 2 (r, z), got dimension {deck['case']['dimension']}")
+        return
+    if deck["scheme"]["kind"] != "gsph":
+        r.fail(("scheme", "kind"), f"rz runs GSPH only (AVSPH in rz is not implemented), got "
+                                   f"{show(deck['scheme']['kind'])}")
+    for b, body in enumerate(deck["bodies"]):
+        shape = body["shape"]
+        if shape["kind"] == "box" and len(shape["min"]) == 2 and shape["min"][0] < 0.0:
+            r.fail(("bodies", b, "shape", "min"), f"rz: a body lies at r < 0 (r = min[0]), got {show(shape['min'])}")
+        if shape["kind"] == "sphere" and len(shape["centre"]) == 2 and shape["centre"][0] != 0.0 \
+                and shape["centre"][0] < shape["radius"]:
+            r.fail(("bodies", b, "shape", "centre"), f"rz: the disc reaches r < 0 (a ball is centred on the axis, "
+                                                     f"centre[0] = 0), got {show(shape['centre'])}")
+    for k, wall in enumerate(deck["walls"]):
+        normal = wall["normal"]
+        if len(normal) == 2 and any(normal) and not (normal[0] == 0.0 or normal[1] == 0.0):
+            r.fail(("walls", k, "normal"), f"rz: a wall must be normal to z or to r, got {show(normal)}")
+    for k, per in enumerate(deck["periodic"]):
+        if per["axis"] == 0:
+            r.fail(("periodic", k, "axis"), "rz: r cannot be periodic (axis 0 is r), got 0")
+
+
 def _check_velocity_field(field: dict | None, dim: int, path: tuple, r: _Resolver) -> None:
     """A velocity field's vectors and axis fit the dimension."""
     if field is None:
@@ -373,6 +399,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
         if len(domain["min"]) == len(domain["max"]) and any(lo >= hi for lo, hi in zip(domain["min"], domain["max"])):
             r.fail(("case", "domain", "max"), f"must exceed case.domain.min in every component, "
                                               f"got {show(domain['max'])}")
+    if deck["case"]["geometry"] == "rz":
+        _check_axisymmetric(deck, r)
     for k, wall in enumerate(deck["walls"]):
         for key in ("point", "normal"):
             if len(wall[key]) != dim:

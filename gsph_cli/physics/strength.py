@@ -125,12 +125,13 @@ def radial_return(tau, yield_stress, shear_modulus, hardening):
 
 @njit(cache=True)
 def return_with_work(tau, yield_stress, shear_modulus, hardening, rho):
-    """radial_return of the trial tau in place; returns (d_eps_p, w), w the elastic energy per
-    unit mass the return removed, (tau_trial : tau_trial - tau : tau) / (4 G rho): the plastic
-    work as the scheme's own energy counts it (its stored shear energy is tau : tau / (4 G rho))."""
-    before = double_dot(tau, tau)
+    """radial_return of the trial tau in place; returns (d_eps_p, w), w the plastic work per unit
+    mass of the increment, the integral of Y d eps_p over it / rho = (Y + H d_eps_p / 2) d_eps_p /
+    rho (exact for linear hardening). This is the heat the scheme's own energy books for the
+    flow: its work term takes the stress on the yield surface, not the trial overshoot."""
     d_eps_p = radial_return(tau, yield_stress, shear_modulus, hardening)
-    return d_eps_p, (before - double_dot(tau, tau)) / (4.0 * shear_modulus * rho)
+    y = yield_stress if yield_stress > 0.0 else 0.0
+    return d_eps_p, (y + 0.5 * hardening * d_eps_p) * d_eps_p / rho
 
 
 @njit(cache=True)
