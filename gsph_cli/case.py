@@ -262,4 +262,4 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
     return Particles(x=np.ascontiguousarray(cat["x"], dtype=float), v=np.ascontiguousarray(cat["v"]),
                      rho=cat["rho"], e=cat["e"], h=cat["h"], m=cat["m"], p=np.zeros(n), c=np.zeros(n),
                      mat=cat["mat"], body=cat["body"], pid=np.arange(n, dtype=np.int64), h0=cat["h"].copy(),
-                     tau=np.zeros((n, 3, 3)), eps_p=np.zeros(n), w_p=np.zeros(n))
+                     tau=np.zeros((n, 3, 3)), eps_p=np.zeros(n), w_p=np.zeros(n), w_dev=np.zeros(n))

@@ -4,8 +4,9 @@ Each observable is a function (first, last, deck) -> float, registered in OBSERV
 the name a sweep file uses. Snapshots are read_snapshot dicts.
 
 The Taylor-bar observables take the wall as the plane through the origin normal to the
-bar axis (y in 2D, z in 3D, as in decks/taylor_bar_*.toml), and measure lengths from
-particle centres plus one spacing (a particle stands for a cell of one spacing).
+bar axis (y in 2D, z in 3D and in rz, as in decks/taylor_bar_*.toml), and measure lengths
+from particle centres plus one spacing (a particle stands for a cell of one spacing, so the
+surface lies half a spacing beyond the outermost centres).
 """
 
 import numpy as np
@@ -27,10 +28,13 @@ def bar_length(first: dict, last: dict, deck: dict) -> float:
 
 
 def _face_extent(x: np.ndarray, deck: dict) -> float:
-    """Width of the particles within two spacings of the lowest one: in 2D their x-extent
-    plus a spacing; in 3D twice their largest distance from the axis, plus a spacing."""
+    """Width of the particles within two spacings of the lowest one: in plane strain their
+    x-extent plus a spacing; in 3D and rz twice their largest distance from the axis, plus a
+    spacing (the diameter)."""
     up, dx = _bar_axis(deck), _spacing(deck)
     near = x[:, up] < x[:, up].min() + 2.0 * dx
+    if deck["case"].get("geometry") == "rz":
+        return float(2.0 * np.abs(x[near, 0]).max() + dx)
     if deck["case"]["dimension"] == 2:
         return float(np.ptp(x[near, 0]) + dx)
     return float(2.0 * np.hypot(x[near, 0], x[near, 1]).max() + dx)
@@ -41,6 +45,11 @@ def face_width(first: dict, last: dict, deck: dict) -> float:
     return _face_extent(last["positions"], deck)
 
 
+def face_radius(first: dict, last: dict, deck: dict) -> float:
+    """Final radius of the impact face (half its width): the copper benchmark's observable."""
+    return 0.5 * _face_extent(last["positions"], deck)
+
+
 def initial_face_width(first: dict, last: dict, deck: dict) -> float:
     return _face_extent(first["positions"], deck)
 
@@ -48,4 +57,5 @@ def initial_face_width(first: dict, last: dict, deck: dict) -> float:
 OBSERVABLES = {
     "bar_length": bar_length,
     "face_width": face_width,
+    "face_radius": face_radius,
 }

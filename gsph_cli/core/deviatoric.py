@@ -274,13 +274,15 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 
 @njit(cache=True, parallel=True)
 def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, hoop, dt, e,
-                              mat, shear_modulus, yield_stress, hardening, tau_spin, rz, radius, tau, eps_p, w_p):
+                              mat, shear_modulus, yield_stress, hardening, tau_spin, rz, radius, tau, eps_p, w_p,
+                              w_dev):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
     the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
     (section 6.2, after eq 34). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
     paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
-    updated in place. w_p accumulates the plastic work of the returns (return_with_work). In rz
+    updated in place. w_p accumulates the plastic work of the returns (return_with_work), w_dev
+    the work put into e here (the energy budget's split by stage). In rz
     the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
     L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
     for blk in prange((n + _BLOCK - 1) // _BLOCK):
@@ -289,8 +291,10 @@ def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nb
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
         for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
-            e[i] += dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_w) / rho_w[i]
-                          - hoop[i] * v_half[i, 0])
+            de = dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_w) / rho_w[i]
+                       - hoop[i] * v_half[i, 0])
+            e[i] += de
+            w_dev[i] += de
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:

@@ -24,6 +24,7 @@ class Particles:
     tau: np.ndarray  # deviatoric stress, full symmetric 3x3 per particle [Pa]
     eps_p: np.ndarray  # accumulated plastic strain
     w_p: np.ndarray  # plastic work per unit mass, the integral of Y d eps_p / rho [J/kg]
+    w_dev: np.ndarray  # work of the deviatoric stage per unit mass, its share of e [J/kg]
 
     @property
     def n(self) -> int:

@@ -322,4 +322,4 @@ class GodunovStepper:
         self._refresh(v_tc, "vector")
         work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, self.hoop,
                                   dt, p.e, mat, mt.shear_modulus, mt.yield_stress, mt.hardening,
-                                  tau_new if s.half_step else tau, self.rz, b["radius"], tau, p.eps_p, p.w_p)
+                                  tau_new if s.half_step else tau, self.rz, b["radius"], tau, p.eps_p, p.w_p, p.w_dev)

@@ -33,7 +33,7 @@ EXIT_UNSTABLE = 3
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 # What a step changes; kept from the step before so an unstable step can be undone.
-_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p")
+_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p", "w_dev")
 _DIAGNOSED = 10  # offending particles listed in a diagnosis
 _PROBE_HALVINGS = 30
 _RETRIES = 10  # halvings of a rejected step before the run is declared unstable
@@ -91,7 +91,7 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     vel = np.zeros((n, 3))
     vel[:, :d] = p.v
     extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1"),
-             Field("plastic_work", p.w_p, "J/kg")] if strength else []
+             Field("plastic_work", p.w_p, "J/kg"), Field("deviatoric_work", p.w_dev, "J/kg")] if strength else []
     return p.x, extra + [
         Field("velocity", vel, "m/s"),
         Field("density", p.rho, "kg/m^3"),
@@ -119,7 +119,8 @@ def particles_from_snapshot(snap: dict, dimension: int) -> Particles:
         pid=f["particle_id"].astype(np.int64), h0=f["initial_smoothing_length"].copy(),
         tau=f["stress_deviator"].copy() if "stress_deviator" in f else np.zeros((n, 3, 3)),
         eps_p=f["plastic_strain"].copy() if "plastic_strain" in f else np.zeros(n),
-        w_p=f["plastic_work"].copy() if "plastic_work" in f else np.zeros(n))
+        w_p=f["plastic_work"].copy() if "plastic_work" in f else np.zeros(n),
+        w_dev=f["deviatoric_work"].copy() if "deviatoric_work" in f else np.zeros(n))
 
 
 def next_output_time(t: float, every: float) -> float:
@@ -134,7 +135,8 @@ class History:
     history.csv beside the snapshots: a time history finer than the snapshot cadence."""
 
     COLUMNS = ("time", "step", "dt", "kinetic_energy", "internal_energy", "total_energy",
-               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation")
+               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation",
+               "deviatoric_work")
 
     def __init__(self, shear_modulus: np.ndarray, rows=None):
         self.shear_modulus = shear_modulus
@@ -142,15 +144,15 @@ class History:
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
         """One row; the energy budget (analysis.energy) against the first row's."""
-        kinetic, internal, plastic, shear = self.parts = energy_parts(p, self.shear_modulus)
+        kinetic, internal, plastic, shear, deviatoric = self.parts = energy_parts(p, self.shear_modulus)
         start = (self.rows[0][4], self.rows[0][8], self.rows[0][9]) if self.rows else (internal, plastic, shear)
         self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min()),
-                          plastic, shear, numerical_dissipation(internal, plastic, shear, start)))
+                          plastic, shear, numerical_dissipation(internal, plastic, shear, start), deviatoric))
 
     def budget(self) -> dict:
         """The energy budget of the last row against the first (summary.json)."""
         first = self.rows[0]
-        return budget(self.parts, (first[3], first[4], first[8], first[9]))
+        return budget(self.parts, (first[3], first[4], first[8], first[9], first[11]))
 
     def csv(self) -> str:
         lines = [",".join(self.COLUMNS)]

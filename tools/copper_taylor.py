@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""The copper Taylor bar (Wilkins & Guinan; decks/taylor_bar_copper_*.toml) against the
+published converged FE answer: final length 21.42 mm, impact-face radius 7.12-7.22 mm at 80 us.
+
+Runs each configuration (unless its folder already holds a finished run of the same deck),
+then prints one row per run: particles, steps, stepping wall time, length and face radius
+with their errors, and the energy budget (fractions of the initial energy: plastic work,
+numerical dissipation, hydrodynamic heat, deviatoric work). Lengths and radii follow
+gsph_cli.analysis.observables (particle centres plus half a spacing at each surface); the
+centre-to-centre values (max - min of z; largest radius within a spacing of the wall) are
+printed beside them.
+
+    python tools/copper_taylor.py [--out out/copper_taylor] [--only rz] [--threads 1]
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from gsph_cli.analysis.observables import bar_length, face_radius
+from gsph_cli.output import read_snapshot
+
+DECKS = Path(__file__).resolve().parent.parent / "decks"
+LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
+
+# (label, deck, overrides)
+RUNS = [
+    ("rz o2 hancock 0.4 mm", "taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.4e-3"]),
+    ("rz o2 hancock 0.2 mm", "taylor_bar_copper_rz.toml", []),
+    ("rz o2 hancock 0.1 mm", "taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.1e-3"]),
+    ("rz o2 euler (paper) 0.2 mm", "taylor_bar_copper_rz.toml", ["scheme.time_integration=euler"]),
+    ("rz o1 euler (paper) 0.2 mm", "taylor_bar_copper_rz.toml",
+     ["scheme.reconstruction=1", "scheme.time_integration=euler"]),
+    ("3D o1 euler (paper) 0.4 mm", "taylor_bar_copper_3d.toml", []),
+    ("3D o2 euler (paper) 0.4 mm", "taylor_bar_copper_3d.toml", ["scheme.reconstruction=2",
+                                                                 "scheme.time_integration=euler"]),
+    ("3D o2 hancock 0.4 mm", "taylor_bar_copper_3d.toml", ["scheme.reconstruction=2",
+                                                           "scheme.time_integration=hancock"]),
+]
+
+
+def slug(label: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in label).strip("_")
+
+
+def run(deck: Path, overrides: list, out: Path, threads: int) -> None:
+    """gsph run of one configuration, skipped when `out` holds a finished run of it."""
+    summary = out / "summary.json"
+    if summary.exists() and json.loads(summary.read_text()).get("status") == "completed" \
+            and (out / "overrides.json").exists() and json.loads((out / "overrides.json").read_text()) == overrides:
+        return
+    cmd = [sys.executable, "-m", "gsph_cli.cli", "run", "--quiet", "--threads", str(threads), "--overwrite",
+           "--out", str(out), "--set", 'output.formats=["hdf5"]']
+    for item in overrides:
+        cmd += ["--set", item]
+    subprocess.run(cmd + [str(deck)], check=True)
+    (out / "overrides.json").write_text(json.dumps(overrides))
+
+
+def row(label: str, out: Path) -> list:
+    snaps = sorted(out.glob("snap_*.h5"))
+    first, last = read_snapshot(snaps[0]), read_snapshot(snaps[-1])
+    import tomllib
+    deck = tomllib.loads(last["attrs"]["deck"])
+    summary = json.loads((out / "summary.json").read_text())
+    length, radius = bar_length(first, last, deck), face_radius(first, last, deck)
+    x, dx = last["positions"], deck["bodies"][0]["spacing"]
+    axis = 2 if deck["case"]["dimension"] == 3 else 1
+    r = np.hypot(x[:, 0], x[:, 1]) if deck["case"]["dimension"] == 3 else np.abs(x[:, 0])
+    z = x[:, axis]
+    near = z < z.min() + dx
+    face_err = min(radius / FACE_FE[0] - 1.0, radius / FACE_FE[1] - 1.0, key=abs) \
+        if not FACE_FE[0] <= radius <= FACE_FE[1] else 0.0
+    budget = summary.get("energy_budget", {}).get("fractions", {})
+    return [label, str(summary["particles"]), str(summary["steps"]), f"{summary['wall_seconds']['stepping']:.0f}",
+            f"{length * 1e3:.2f} ({100 * (length / LENGTH_FE - 1):+.1f}%)",
+            f"{radius * 1e3:.2f} ({100 * face_err:+.1f}%)",
+            f"{(z.max() - z.min()) * 1e3:.2f} / {r[near].max() * 1e3:.2f}",
+            " ".join(f"{100 * budget.get(k, float('nan')):.1f}" for k in
+                     ("plastic_work", "numerical_dissipation", "hydrodynamic_heat", "deviatoric_work"))]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("out/copper_taylor"))
+    ap.add_argument("--only", default="", help="run only the configurations whose label contains this")
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    table = Table(title="Copper Taylor bar at 80 us against converged FE (21.42 mm, 7.12-7.22 mm)")
+    for col in ("configuration", "particles", "steps", "stepping [s]", "length [mm]", "face radius [mm]",
+                "centres: length / radius", "budget %: plastic, numerical, hydro heat, dev. work"):
+        table.add_column(col, justify="right")
+    for label, deck, overrides in RUNS:
+        if args.only not in label:
+            continue
+        out = args.out / slug(label)
+        run(DECKS / deck, overrides, out, args.threads)
+        table.add_row(*row(label, out))
+    Console().print(table)
+
+
+if __name__ == "__main__":
+    main()
