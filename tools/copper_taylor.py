@@ -2,8 +2,9 @@
 """The copper Taylor bar (Wilkins & Guinan; decks/taylor_bar_copper_*.toml) against the
 published converged FE answer: final length 21.42 mm, impact-face radius 7.12-7.22 mm at 80 us.
 
-Runs each configuration (unless its folder already holds a finished run of the same deck),
-then prints one row per run: particles, steps, stepping wall time, length and face radius
+The (r, z) convergence study is `gsph sweep decks/sweeps/taylor_bar_copper_rz.toml` (run here
+unless it has run); the comparisons are single runs (skipped when their folder already
+holds a finished run of the same overrides). Prints one row per run: particles, steps, stepping wall time, length and face radius
 with their errors, and the energy budget (fractions of the initial energy: plastic work,
 numerical dissipation, hydrodynamic heat, deviatoric work). Lengths and radii follow
 gsph_cli.analysis.observables (particle centres plus half a spacing at each surface); the
@@ -29,11 +30,15 @@ from gsph_cli.output import read_snapshot
 DECKS = Path(__file__).resolve().parent.parent / "decks"
 LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
 
-# (label, deck, overrides)
+SWEEP = DECKS / "sweeps" / "taylor_bar_copper_rz.toml"
+SWEEP_DIR = Path("out/sweeps/taylor_bar_copper_rz")
+# (label, sweep point) for the convergence study; (label, deck, overrides) for the comparisons
+STUDY = [
+    ("rz o2 hancock 0.4 mm", "gsph-o2-hancock_r0.5"),
+    ("rz o2 hancock 0.2 mm (the deck)", "gsph-o2-hancock_r1"),
+    ("rz o2 hancock 0.1 mm", "gsph-o2-hancock_r2"),
+]
 RUNS = [
-    ("rz o2 hancock 0.4 mm", "taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.4e-3"]),
-    ("rz o2 hancock 0.2 mm", "taylor_bar_copper_rz.toml", []),
-    ("rz o2 hancock 0.1 mm", "taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.1e-3"]),
     ("rz o2 euler (paper) 0.2 mm", "taylor_bar_copper_rz.toml", ["scheme.time_integration=euler"]),
     ("rz o1 euler (paper) 0.2 mm", "taylor_bar_copper_rz.toml",
      ["scheme.reconstruction=1", "scheme.time_integration=euler"]),
@@ -96,13 +101,18 @@ def main() -> None:
     for col in ("configuration", "particles", "steps", "stepping [s]", "length [mm]", "face radius [mm]",
                 "centres: length / radius", "budget %: plastic, numerical, hydro heat, dev. work"):
         table.add_column(col, justify="right")
+    if any(args.only in label for label, _ in STUDY):
+        subprocess.run([sys.executable, "-m", "gsph_cli.cli", "sweep", str(SWEEP), "--jobs", "1"], check=True)
+        for label, point in STUDY:
+            if args.only in label:
+                table.add_row(*row(label, SWEEP_DIR / point))
     for label, deck, overrides in RUNS:
         if args.only not in label:
             continue
         out = args.out / slug(label)
         run(DECKS / deck, overrides, out, args.threads)
         table.add_row(*row(label, out))
-    Console().print(table)
+    Console(width=200).print(table)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ def main() -> None:
                 table.add_row(label, str(n), f"{cfl:g}", f"{100 * loss:+.4f}%", order, str(steps),
                               f"{time.perf_counter() - t0:.1f}")
                 previous = loss
-    Console().print(table)
+    Console(width=200).print(table)
 
 
 if __name__ == "__main__":

@@ -212,7 +212,7 @@ class GodunovStepper:
                     self._refresh(self._buf[name], kind)
             t0 = self.times.add("ghosts", t0)
         b = self._buf
-        x, v, rho, pres, c, mass, h, mat = b["x"], b["v"], b["rho"], b["p"], b["c"], b["m"], b["h"], b["mat"]
+        x, v, rho, pres, c, h, mat = b["x"], b["v"], b["rho"], b["p"], b["c"], b["h"], b["mat"]
         first, count, nbr, geo = self.search.build(x[:m], h[:m], n)
         self.pair_count = self.search.pairs
         t0 = self.times.add("neighbours", t0)
