@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .atomic import open_exclusive
 from .errors import OutputError, describe
 
 # File attributes owned by the output layer (the series attrs may not use them).
@@ -104,7 +105,7 @@ def write_hdf5(path: Path, *, index: int, time: float, step: int, dt: float,
                                      fld.data.dtype.kind, fld.data.dtype.itemsize))
         f.flush()
         image = f.id.get_file_image()
-    with open(path, "wb") as fh:
+    with open_exclusive(path) as fh:  # never through a planted symlink
         fh.write(image)
         fh.flush()
         if durable:

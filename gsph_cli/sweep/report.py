@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from rich.table import Table
 
-from gsph_cli.output.atomic import temp_path, write_text_atomic
+from gsph_cli.output.atomic import open_exclusive, temp_path, write_text_atomic
 
 # Columns of every row, in CSV order, after the point and its axes.
 COST_COLUMNS = ("status", "particles", "steps", "particle_steps", "threads", "wall_setup", "wall_jit",
@@ -207,6 +207,7 @@ def plot(sweep, rows: list[dict], fits: dict, path: Path) -> None:
     bx.set_title("error against resolution")
     fig.tight_layout()
     tmp = temp_path(path)
+    open_exclusive(tmp).close()  # savefig then writes into our own file, not a planted link
     fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
     os.replace(tmp, path)
