@@ -324,7 +324,7 @@ def test_failed_write_leaves_series_intact(tmp_path, monkeypatch, where):
     assert bad in str(ei.value) and ei.value.path.name == bad
     assert temps_in(tmp_path) == []
     after = _snapshot_of_folder(tmp_path)
-    if where == "rename-xdmf":
+    if where in ("xdmf-text", "rename-xdmf"):
         # the snapshot files are in place; the old index files do not name them
         assert set(after) - set(before) == {"snap_00002.h5", "snap_00002.vtu"}
         assert all(after[k] == v for k, v in before.items())
@@ -339,7 +339,7 @@ def test_failed_write_leaves_series_intact(tmp_path, monkeypatch, where):
             fields=make_fields(40))
     grids = check_xdmf(tmp_path / "series.xdmf")
     entries = pvd_entries(tmp_path / "series.pvd")
-    assert len(grids) == len(entries) == (4 if where == "rename-xdmf" else 3)
+    assert len(grids) == len(entries) == (4 if where in ("xdmf-text", "rename-xdmf") else 3)
     assert all((tmp_path / f).exists() for _, f in entries)
     assert temps_in(tmp_path) == []
 

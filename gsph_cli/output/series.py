@@ -12,8 +12,9 @@ The number in a file name is the snapshot counter, not the time step.
 
 Crash safety: every file is written under a temporary name in the same folder
 and renamed into place; the snapshot files of a call are renamed first and the
-index files (series.xdmf, series.pvd) are rewritten afterwards, so at any
-moment the index files name only complete files.  A failed ``write`` removes
+index files (series.xdmf, series.pvd) are rewritten afterwards (at most every
+``index_seconds``, and at ``flush()``), so at any moment the index files name
+only complete files.  A failed ``write`` removes
 what it created and raises ``OutputError``; earlier snapshots are untouched.
 """
 
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,10 +33,12 @@ import numpy as np
 from . import hdf5 as _hdf5
 from . import vtk as _vtk
 from . import xdmf as _xdmf
-from .atomic import (fsync_dir, fsync_path, remove_quietly, remove_stale_temps,
-                     temp_path)
+from .atomic import (fsync_dir, fsync_path, open_exclusive, remove_quietly,
+                     remove_stale_temps, temp_path)
 from .errors import OutputError, describe
 from .hdf5 import RESERVED_ATTRS, RESERVED_DATASETS, SnapshotInfo, read_snapshot
+
+_now = time.monotonic
 
 __all__ = ["Field", "SnapshotSeries", "read_snapshot", "check_writable", "OutputError",
            "FORMATS"]
@@ -193,7 +197,8 @@ class SnapshotSeries:
     """Writes numbered snapshots into ``out_dir`` and keeps the index files current."""
 
     def __init__(self, out_dir: Path, formats: Iterable[str],
-                 attrs: dict[str, str | int | float], append: bool = False):
+                 attrs: dict[str, str | int | float], append: bool = False,
+                 claim=None, index_seconds: float = 0.0):
         """formats: any of "hdf5", "xdmf", "vtu" ("xdmf" requires "hdf5").
 
         attrs are stored on every HDF5 snapshot.  append=False starts a new
@@ -204,7 +209,12 @@ class SnapshotSeries:
         the earlier entries -- except, at the first write, entries whose time
         is >= the new snapshot's time (written by the interrupted run after
         the checkpoint it restarts from); those are dropped from the index
-        files and deleted, so the series stays monotonic in time.
+        files and deleted, so the series stays monotonic in time (also from an
+        index file of a format this series does not write).
+
+        claim(path) is called before a file first appears under path (the run's
+        manifest). index_seconds > 0 rewrites the index files at most that
+        often (plus at flush()), so that many snapshots cost linear time.
         """
         self.out_dir = Path(out_dir)
         self.formats = _normalize_formats(formats)
@@ -217,6 +227,11 @@ class SnapshotSeries:
         self._vtu: list[_VtuEntry] = []
         self._written: dict[Path, None] = {}  # ordered set
         self._to_delete: list[Path] = []
+        self._claim = claim or (lambda path: None)
+        self.index_seconds = float(index_seconds)
+        self._index_time = -np.inf  # when the index files were last written
+        self._dirty = False  # snapshots not yet in the index files
+        self._stale: set[str] = set()  # index files of other formats that name dropped entries
         self._next = 0
         self._restart_pending = self.append
         if self.append:
@@ -306,10 +321,11 @@ class SnapshotSeries:
     # ------------------------------------------------------------------ write
     def write(self, *, step: int, time: float, dt: float, positions: np.ndarray,
               fields: list[Field]) -> list[Path]:
-        """Write one snapshot in every format and refresh the index files.
+        """Write one snapshot in every format, then the index files (at most every
+        ``index_seconds``; flush() writes them whatever the time).
 
         positions (N, d) with d in 1..3 (padded to 3 components with zeros).
-        Returns the paths written (snapshot files, then index files).
+        Returns the snapshot files written.
         Raises OutputError (disk full, permissions, ...) leaving the series as
         it was, or ValueError for malformed input (before touching the disk).
         """
@@ -324,109 +340,115 @@ class SnapshotSeries:
 
         index = self._next
         stem = f"snap_{index:05d}"
+        drop = set()
         if self._restart_pending:
-            drop = {s.index for s in self._h5 if s.time >= time}
-            drop |= {v.index for v in self._vtu if v.time >= time}
-        else:
-            drop = set()
-        h5_list = [s for s in self._h5 if s.index not in drop]
-        vtu_list = [v for v in self._vtu if v.index not in drop]
-
+            drop = {s.index for s in self._h5 if s.time >= time} | {v.index for v in self._vtu if v.time >= time}
         data_temps: list[tuple[Path, Path]] = []
-        index_temps: list[tuple[Path, Path]] = []
+        h5_new = vtu_new = None
         current = self.out_dir
         try:
             if "hdf5" in self.formats:
                 current = self.out_dir / f"{stem}.h5"
+                self._claim(current)
                 tmp = temp_path(current)
                 data_temps.append((tmp, current))
                 infos = _hdf5.write_hdf5(tmp, index=index, time=time, step=step, dt=dt,
                                          positions=pos, fields=flds, attrs=self.attrs,
                                          durable=DURABLE)
-                snap = SnapshotInfo(index, current, time, n, infos)
-                h5_list.append(snap)
+                h5_new = SnapshotInfo(index, current, time, n, infos)
             if "vtu" in self.formats:
                 current = self.out_dir / f"{stem}.vtu"
+                self._claim(current)
                 tmp = temp_path(current)
                 data_temps.append((tmp, current))
+                open_exclusive(tmp).close()  # meshio then writes into our own file, not a link
                 _vtk.write_vtu(tmp, pos, flds)
                 if DURABLE:
                     fsync_path(tmp)
-                vtu_list.append(_VtuEntry(index, time, current))
-            if "xdmf" in self.formats:
-                current = self.out_dir / XDMF_NAME
-                grids = dict(self._grids)
-                grids[index] = _xdmf.grid_xml(h5_list[-1])
-                text = _xdmf.collection_xml([grids[s.index] for s in h5_list])
-                index_temps.append(self._stage_text(current, text))
-            if "vtu" in self.formats:
-                current = self.out_dir / PVD_NAME
-                text = _vtk.pvd_xml([(v.time, v.path.name) for v in vtu_list])
-                index_temps.append(self._stage_text(current, text))
+                vtu_new = _VtuEntry(index, time, current)
+            renamed = self._commit(data_temps)
         except BaseException as exc:
-            for tmp, _ in data_temps + index_temps:
+            for tmp, _ in data_temps:
                 remove_quietly(tmp)
             if isinstance(exc, Exception):
                 raise OutputError(f"cannot write {current}: {describe(exc)}", current) from exc
             raise
 
-        # Commit: snapshot files first ...
-        renamed: list[Path] = []
-        try:
-            for tmp, final in data_temps:
-                current = final
-                os.replace(tmp, final)
-                renamed.append(final)
-        except BaseException as exc:
-            for final in renamed:
-                remove_quietly(final)
-            for tmp, _ in data_temps + index_temps:
-                remove_quietly(tmp)
-            if isinstance(exc, Exception):
-                raise OutputError(f"cannot write {current}: {describe(exc)}", current) from exc
-            raise
-        if DURABLE and index_temps:
-            fsync_dir(self.out_dir)
-
-        dropped_files = ([s.path for s in self._h5 if s.index in drop]
-                         + [v.path for v in self._vtu if v.index in drop])
-        self._h5, self._vtu = h5_list, vtu_list
-        if "xdmf" in self.formats:
-            self._grids = grids
+        # The snapshot is on disk: the index files may now name it.
+        self._to_delete.extend([s.path for s in self._h5 if s.index in drop]
+                               + [v.path for v in self._vtu if v.index in drop])
+        hit = {XDMF_NAME: any(s.index in drop for s in self._h5), PVD_NAME: any(v.index in drop for v in self._vtu)}
+        self._stale |= {name for name, dropped in hit.items() if dropped and (self.out_dir / name).exists()}
+        self._h5 = [s for s in self._h5 if s.index not in drop] + ([h5_new] if h5_new else [])
+        self._vtu = [v for v in self._vtu if v.index not in drop] + ([vtu_new] if vtu_new else [])
         for i in drop:
             self._grids.pop(i, None)
-        self._to_delete.extend(dropped_files)
+        if h5_new is not None:
+            self._grids[index] = _xdmf.grid_xml(h5_new)
         self._next = index + 1
         self._restart_pending = False
         for final in renamed:
             self._written[final] = None
+        self._dirty = True
+        if drop or _now() - self._index_time >= self.index_seconds:
+            self.flush()  # dropped files are deleted only once no index names them
+        return renamed
 
-        # ... then the index files, which now name only existing files.
+    def flush(self) -> None:
+        """Rewrite the index files if they lag behind the snapshots; then delete the
+        files of dropped entries, which no index names any more."""
+        if not self._dirty:
+            return
+        texts = {}
+        if "xdmf" in self.formats or XDMF_NAME in self._stale:
+            texts[XDMF_NAME] = _xdmf.collection_xml([self._grids[s.index] for s in self._h5])
+        if "vtu" in self.formats or PVD_NAME in self._stale:
+            texts[PVD_NAME] = _vtk.pvd_xml([(v.time, v.path.name) for v in self._vtu])
+        staged: list[tuple[Path, Path]] = []
+        current = self.out_dir
         try:
-            for k, (tmp, final) in enumerate(index_temps):
+            for name, text in texts.items():
+                current = self.out_dir / name
+                self._claim(current)
+                staged.append((temp_path(current), current))
+                self._stage_text(current, text)
+            if DURABLE and staged:
+                fsync_dir(self.out_dir)  # the snapshots' renames reach the disk before the index's
+            for tmp, final in staged:
                 current = final
                 os.replace(tmp, final)
                 self._written[final] = None
         except BaseException as exc:
-            for tmp, _ in index_temps[k:]:
+            for tmp, _ in staged:
                 remove_quietly(tmp)
             if isinstance(exc, Exception):
-                raise OutputError(f"snapshot {stem} written, but cannot update {current}: "
-                                  f"{describe(exc)} (retried at the next write)",
-                                  current) from exc
+                raise OutputError(f"snapshots written, but cannot update {current}: {describe(exc)} "
+                                  "(retried at the next write)", current) from exc
             raise
-        # Files of dropped entries are deleted only now that no index names them.
+        self._dirty, self._stale, self._index_time = False, set(), _now()
         for path in self._to_delete:
             remove_quietly(path)
             self._written.pop(path, None)
         self._to_delete = []
-        return renamed + [final for _, final in index_temps]
 
-    def _stage_text(self, final: Path, text: str) -> tuple[Path, Path]:
+    def _commit(self, data_temps: list[tuple[Path, Path]]) -> list[Path]:
+        """Rename the snapshot's files into place: all of them, or (on failure) none."""
+        renamed: list[Path] = []
+        try:
+            for tmp, final in data_temps:
+                os.replace(tmp, final)
+                renamed.append(final)
+        except BaseException:
+            for final in renamed:
+                remove_quietly(final)
+            raise
+        return renamed
+
+    def _stage_text(self, final: Path, text: str) -> None:
         """Write an index file's new text under its temporary name."""
         tmp = temp_path(final)
         try:
-            with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            with open_exclusive(tmp, "w") as fh:
                 fh.write(text)
                 fh.flush()
                 if DURABLE:
@@ -434,4 +456,3 @@ class SnapshotSeries:
         except BaseException:
             remove_quietly(tmp)
             raise
-        return tmp, final
