@@ -12,19 +12,15 @@ import sys
 from pathlib import Path
 
 from rich.console import Console
+from rich.text import Text
 
 from gsph_cli import __version__
 from gsph_cli.deck import DeckError, load_deck
+from gsph_cli.runner.signals import Interrupted, SignalGuard
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_OUTPUT = 4
-
-# Files a run writes into its output folder (replaced together by --overwrite), and those
-# that mark a folder as holding a run.
-RUN_FILE_PATTERNS = ("snap_*.h5", "snap_*.vtu", "series.xdmf", "series.pvd", "deck.toml", "summary.json",
-                     "history.csv", "failed_state.h5")
-RUN_MARKERS = ("summary.json", "snap_*.h5", "snap_*.vtu")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -44,7 +40,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true", help="replace a previous run in the output folder")
     run.add_argument("--restart", type=Path, metavar="SNAPSHOT",
                      help="continue from a snapshot (snap_NNNNN.h5) of an earlier run of this deck; the series "
-                          "in the output folder goes on")
+                          "in the snapshot's folder (or --out) goes on")
+    run.add_argument("--force-restart", action="store_true",
+                     help="restart even though the deck differs from the snapshot's in more than case.t_end and "
+                          "output keys (the differences are listed)")
     run.add_argument("--threads", type=int, default=None,
                      help=f"worker threads (default: $GSPH_THREADS, else 1 below {SMALL_RUN} particles and all "
                           f"cores above)")
@@ -67,7 +66,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
-    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    # markup=False everywhere: user text (paths, labels, values such as [nan]) is printed as it is.
+    err = Console(stderr=True, highlight=False, soft_wrap=True, markup=False)
+    guard = SignalGuard().install() if args.command == "run" else None  # until exit, from the start
     try:
         if args.command == "keys":
             from gsph_cli.deck.reference import reference_table
@@ -79,10 +80,16 @@ def main(argv=None) -> int:
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
             return _check(deck)
-        return _run(deck, args, err)
+        return _run(deck, args, err, guard)
     except DeckError as exc:
-        err.print(f"[red]error:[/red] {exc}", markup=True, highlight=False)
+        err.print(Text.assemble(("error:", "red"), f" {exc}"))
         return EXIT_BAD_INPUT
+    except Interrupted:  # before the run took its folder: nothing written, nothing to save
+        err.print("interrupted before the run started; nothing was written")
+        return guard.exit_code
+    finally:
+        if guard is not None:
+            guard.restore()
 
 
 def _sweep(args, err: Console) -> int:
@@ -102,7 +109,7 @@ def _sweep(args, err: Console) -> int:
             err.print("error: --dask needs dask.distributed: pip install 'gsph[dask]'")
             return EXIT_BAD_INPUT
     sweep = load_sweep(args.sweep)
-    console = Console(highlight=False, soft_wrap=True)
+    console = Console(highlight=False, soft_wrap=True, markup=False)
     if not console.is_terminal:
         console.width = 200  # a log keeps the whole table; a terminal wraps it to fit
     return run_sweep(sweep, args.jobs, args.dask, args.target_error, args.list, console, err)
@@ -164,113 +171,156 @@ def _default_threads(args, particles: int) -> int:
     return numba.get_num_threads()
 
 
-def _previous_run(out_dir: Path) -> list[Path]:
-    """The files of an earlier run in out_dir (none unless a run marker is there)."""
-    if not out_dir.is_dir() or not any(any(out_dir.glob(m)) for m in RUN_MARKERS):
-        return []
-    return sorted(f for pattern in RUN_FILE_PATTERNS for f in out_dir.glob(pattern))
-
-
-def _load_restart(path: Path, case, err: Console):
-    """The snapshot a run restarts from, checked against the deck; None (reported) if unusable."""
-    from gsph_cli.output import OutputError, read_snapshot
-    from gsph_cli.runner.simulation import Restart
-
+def _initial_particles(case, deck_path: Path):
+    """The deck's particles, built before anything is written: a deck whose bodies cannot
+    be built (overlaps, an empty lattice) leaves no folder behind."""
     try:
-        snap = read_snapshot(path)
-    except OutputError as exc:
-        err.print(f"error: --restart: {exc}")
+        return case.initial_particles()
+    except DeckError as exc:
+        raise DeckError(exc.issues, exc.source or str(deck_path)) from None
+
+
+def _load_restart(path: Path, case, particles: int, force: bool, err: Console):
+    """(restart state, run id) of the snapshot a run restarts from, checked against the
+    deck; None (reported) if it does not belong."""
+    from gsph_cli.runner.restart import RestartError, load_restart
+
+    if not path.is_file():
+        err.print(f"error: --restart {path}: not a snapshot file")
         return None
     try:
-        restart = Restart.from_snapshot(snap, case.dimension)
-    except (KeyError, ValueError) as exc:
-        err.print(f"error: --restart {path}: not a gsph snapshot with everything a restart needs (missing {exc})")
+        restart, run_id, differs = load_restart(path, case, particles, force)
+    except RestartError as exc:
+        for problem in exc.problems:
+            err.print(f"error: --restart {path}: {problem}")
         return None
-    expected = case.initial_particles().n
-    if restart.particles.n != expected:
-        err.print(f"error: --restart {path}: the snapshot has {restart.particles.n} particles, the deck makes "
-                  f"{expected}; restart with the deck that wrote it (its deck.toml)")
-        return None
-    if restart.time >= case.t_end:
-        err.print(f"error: --restart {path}: the snapshot is at t = {restart.time:g} s, not before "
-                  f"case.t_end = {case.t_end:g} s (raise t_end with --set case.t_end=...)")
-        return None
-    return restart
+    for d in differs:  # only with --force-restart
+        err.print(f"warning: --restart {path}: the deck differs: {d}")
+    return restart, run_id
 
 
-def _run(deck: dict, args, err: Console) -> int:
+def _take_folder(out_dir: Path, args, run_id: str | None, guard, err: Console):
+    """The output folder, locked and started (or resumed by a restart); None (reported) if
+    it cannot take this run."""
+    from gsph_cli.output import OutputError
+    from gsph_cli.runner.run_folder import FolderError, RunFolder, new_run_id
+
+    folder = RunFolder(out_dir)
+    try:
+        with guard.held():  # taken whole or not at all
+            folder.lock()
+            if run_id is not None:
+                folder.resume(run_id)
+            else:
+                folder.start(new_run_id(), args.overwrite)
+    except (FolderError, OutputError) as exc:
+        folder.release()
+        err.print(f"error: {exc}")
+        return None
+    return folder
+
+
+def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
     from gsph_cli.case import build_case
-    from gsph_cli.output import OutputError, check_writable
-    from gsph_cli.output.atomic import write_text_atomic
-    from gsph_cli.runner.progress import LineProgress, RichProgress, summary_table
-    from gsph_cli.runner.simulation import Simulation
 
     if not _set_threads(args.threads, err):
         return EXIT_BAD_INPUT
     case = build_case(deck)
-    out_dir = args.out if args.out is not None else case.output.dir
-    if (out_dir / "deck.toml").resolve() == args.deck.resolve():
+    particles = _initial_particles(case, args.deck)
+    restart = run_id = None
+    if args.restart is not None:
+        loaded = _load_restart(args.restart, case, particles.n, args.force_restart, err)
+        if loaded is None:
+            return EXIT_BAD_INPUT
+        restart, run_id = loaded
+    out_dir = args.out if args.out is not None else args.restart.parent if restart else case.output.dir
+    if restart is None and _same_file(out_dir / "deck.toml", args.deck):
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
         return EXIT_BAD_INPUT
-    restart = None
-    if args.restart is not None:
-        restart = _load_restart(args.restart, case, err)
-        if restart is None:
-            return EXIT_BAD_INPUT
-        old = []  # the series in out_dir goes on
-    else:
-        old = _previous_run(out_dir)
-        if old and not args.overwrite:
-            err.print(f"error: {out_dir} already holds a run ({len(old)} files, e.g. {old[0].name}); "
-                      f"pass --overwrite to replace it, --restart to continue it, or choose another folder "
-                      f"with --out")
-            return EXIT_BAD_INPUT
-    try:
-        check_writable(out_dir)
-    except OutputError as exc:
-        err.print(f"error: output folder: {exc}")
+    folder = _take_folder(out_dir, args, run_id, guard, err)
+    if folder is None:
         return EXIT_BAD_INPUT
-    console = Console(highlight=False, soft_wrap=True)
-    progress = None if args.quiet else (RichProgress(console) if console.is_terminal else LineProgress(console))
-    sim = Simulation(case, out_dir, progress, restart)  # builds the particles: bad bodies fail here
-    threads = _default_threads(args, sim.particles.n)
-    for f in old:  # only now that the new run can start
-        f.unlink()
     try:
-        result = sim.run()
+        return _simulate(case, particles, restart, folder, args, err, guard)
+    finally:
+        folder.release()
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
+
+
+def _simulate(case, particles, restart, folder, args, err: Console, guard: SignalGuard) -> int:
+    from gsph_cli.output import OutputError
+    from gsph_cli.output.atomic import write_text_atomic
+    from gsph_cli.runner.progress import LineProgress, RichProgress, summary_table
+    from gsph_cli.runner.simulation import Simulation
+
+    console = Console(highlight=False, soft_wrap=True, markup=False)
+    progress = None if args.quiet else (RichProgress(console) if console.is_terminal else LineProgress(console))
+    try:
+        sim = Simulation(case, folder.path, progress, restart, run_folder=folder, signals=guard,
+                         particles=particles)
+    except Interrupted:  # building the neighbour search (a cold compile)
+        sim = None
+    guard.hold()
+    threads = _default_threads(args, particles.n)
+    result = sim.run() if sim is not None else None
+    summary = _summary(case, args, result, threads, restart, guard)
+    try:
+        folder.claim(folder.path / "summary.json")
+        write_text_atomic(folder.path / "summary.json", json.dumps(summary, indent=2) + "\n")
     except OutputError as exc:
         err.print(f"error: writing output failed: {exc}")
         return EXIT_OUTPUT
-    summary = {
-        "gsph_version": __version__,
-        "case": case.name,
+    if result is not None and result.output_error is not None:
+        err.print(f"error: writing output failed: {result.output_error}")
+    elif result is not None and result.diagnosis is not None:
+        _report_instability(result.diagnosis, err)
+    elif summary["status"] == "interrupted":
+        err.print(f"interrupted at t = {summary['time']:.6g} s (step {summary['steps']}); " + _how_to_go_on(
+            result, args, folder.path))
+    if not args.quiet and result is not None:
+        console.print(summary_table(result, folder.path))
+    return summary["exit_code"]
+
+
+def _how_to_go_on(result, args, out_dir: Path) -> str:
+    """The --restart that continues an interrupted run: its last HDF5 snapshot."""
+    written = [f for f in (result.files if result else []) if Path(f).name.startswith("snap_") and f.endswith(".h5")]
+    snapshot = written[-1] if written else args.restart
+    if snapshot is None:
+        return f"no HDF5 snapshot was written to restart from (output.formats); the run is in {out_dir}"
+    return f"the state is saved: continue with --restart {snapshot}"
+
+
+def _summary(case, args, result, threads: int, restart, guard: SignalGuard) -> dict:
+    """summary.json; a run interrupted before its first step has no result but a summary."""
+    base = {"gsph_version": __version__, "case": case.name, "t_end": case.t_end,
+            "restarted_from": str(args.restart) if args.restart else None, "threads": threads,
+            "peak_memory_bytes": peak_memory_bytes()}
+    if result is None:
+        return base | {"status": "interrupted", "exit_code": guard.exit_code, "steps": restart.step if restart else 0,
+                       "time": restart.time if restart else 0.0, "files": []}
+    return base | {
         "status": result.status,
         "exit_code": result.exit_code,
         "steps": result.steps,
         "rejected_steps": result.rejected_steps,
         "time": result.time,
-        "t_end": case.t_end,
-        "restarted_from": str(args.restart) if args.restart else None,
         "particles": result.particles,
-        "threads": threads,
         "particle_steps_per_second": result.particle_steps_per_second,
         "wall_seconds": result.wall,
         "stage_seconds": result.stages,
-        "peak_memory_bytes": peak_memory_bytes(),
         "conservation": result.conservation,
         "diagnosis": result.diagnosis,
+        "error": result.output_error,
         "files": result.files,
     }
-    write_text_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
-    if result.diagnosis is not None:
-        _report_instability(result.diagnosis, err)
-    elif result.status == "interrupted":
-        err.print(f"interrupted at t = {result.time:.6g} s (step {result.steps}); the state is saved: continue "
-                  f"with --restart {result.files[-1] if result.files else out_dir}")
-    if not args.quiet:
-        console.print(summary_table(result, out_dir))
-    return result.exit_code
 
 
 def peak_memory_bytes() -> int:

@@ -5,8 +5,7 @@ Orchestration only; the physics is in gsph_cli.core and gsph_cli.physics.
 """
 
 import json
-import signal
-import threading
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,16 +19,21 @@ from gsph_cli.core.state import Particles
 from gsph_cli.core.stepper import REORDER_EVERY, GodunovStepper
 from gsph_cli.core.timestep import particle_time_steps, rate_time_step
 from gsph_cli.deck import resolved_deck_text
-from gsph_cli.output import Field, SnapshotSeries
-from gsph_cli.output.atomic import write_text_atomic
+from gsph_cli.output import Field, OutputError, SnapshotSeries
+from gsph_cli.output.atomic import remove_quietly, temp_path, write_text_atomic
+from gsph_cli.output.errors import describe
 from gsph_cli.output.hdf5 import write_hdf5
+from gsph_cli.runner.signals import EXIT_SIGNAL, Interrupted, SignalGuard
 
 # A step that would leave less than this fraction of dt before an output time or
 # t_end is stretched to land on it, so no sliver steps are taken.
 _LANDING_SLACK = 1e-6
 
 EXIT_UNSTABLE = 3
-EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
+EXIT_OUTPUT = 4
+# The index files (series.xdmf, series.pvd) are rewritten at most this often, and at the
+# end: rewriting them at every snapshot made output.every_steps = 1 quadratic in time.
+INDEX_SECONDS = 2.0
 
 # What a step changes; kept from the step before so an unstable step can be undone.
 _EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p")
@@ -63,7 +67,7 @@ class Totals:
 
 @dataclass
 class RunResult:
-    status: str  # "completed", "unstable" or "interrupted"
+    status: str  # "completed", "unstable", "interrupted" or "output failed"
     exit_code: int
     steps: int
     time: float
@@ -75,6 +79,7 @@ class RunResult:
     diagnosis: dict | None = None
     steps_taken: int = 0  # steps of this invocation (a restart starts from a later step)
     rejected_steps: int = 0  # steps that spoiled the state and were retried at half the size
+    output_error: str | None = None  # why output failed (status "output failed")
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -104,20 +109,6 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     ]
 
 
-def particles_from_snapshot(snap: dict, dimension: int) -> Particles:
-    """The particle state stored in a snapshot (read_snapshot), for a restart."""
-    f, d = snap["fields"], dimension
-    n = f["density"].shape[0]
-    return Particles(
-        x=np.ascontiguousarray(snap["positions"][:, :d]), v=np.ascontiguousarray(f["velocity"][:, :d]),
-        rho=f["density"].copy(), e=f["internal_energy"].copy(), h=f["smoothing_length"].copy(),
-        m=f["mass"].copy(), p=f["pressure"].copy(), c=f["sound_speed"].copy(),
-        mat=f["material_id"].astype(np.int32), body=f["body_id"].astype(np.int32),
-        pid=f["particle_id"].astype(np.int64), h0=f["initial_smoothing_length"].copy(),
-        tau=f["stress_deviator"].copy() if "stress_deviator" in f else np.zeros((n, 3, 3)),
-        eps_p=f["plastic_strain"].copy() if "plastic_strain" in f else np.zeros(n))
-
-
 def next_output_time(t: float, every: float) -> float:
     """The first multiple of `every` after t (inf when time cadence is off)."""
     if every <= 0:
@@ -127,13 +118,18 @@ def next_output_time(t: float, every: float) -> float:
 
 class History:
     """Per-step scalars (energies, pressure extremes), kept in memory and written as
-    history.csv beside the snapshots: a time history finer than the snapshot cadence."""
+    history.csv beside the snapshots: a time history finer than the snapshot cadence.
+
+    The file is appended to (and flushed to disk) before each snapshot is written, so it
+    holds every row up to the last snapshot whenever the run is killed; a restart keeps
+    the rows up to its snapshot's step and drops a torn last line."""
 
     COLUMNS = ("time", "step", "dt", "kinetic_energy", "internal_energy", "total_energy",
                "max_pressure", "min_pressure")
 
     def __init__(self, rows=None):
         self.rows: list[tuple] = list(rows or [])
+        self._saved = 0  # rows already in the file
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
         kinetic = 0.5 * float(np.sum(p.m * np.einsum("ij,ij->i", p.v, p.v)))
@@ -141,20 +137,50 @@ class History:
         self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min())))
 
     def csv(self) -> str:
-        lines = [",".join(self.COLUMNS)]
-        lines += [",".join(f"{v:.17g}" if isinstance(v, float) else str(v) for v in row) for row in self.rows]
-        return "\n".join(lines) + "\n"
+        return ",".join(self.COLUMNS) + "\n" + self._lines(self.rows)
+
+    @staticmethod
+    def _lines(rows) -> str:
+        return "".join(",".join(f"{v:.17g}" if isinstance(v, float) else str(v) for v in row) + "\n" for row in rows)
+
+    def start(self, path: Path) -> None:
+        """Write the file afresh: the header and the rows so far."""
+        write_text_atomic(path, self.csv())
+        self._saved = len(self.rows)
+
+    def append(self, path: Path) -> None:
+        """Append the rows not yet in the file, flushed to disk."""
+        if self._saved == len(self.rows):
+            return
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
+            with os.fdopen(fd, "a", encoding="utf-8", newline="\n") as fh:
+                fh.write(self._lines(self.rows[self._saved:]))
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {describe(exc)}", path) from exc
+        self._saved = len(self.rows)
 
     @staticmethod
     def read(path: Path, up_to_step: int) -> "History":
-        """The rows of an earlier run's history.csv up to a step (for a restart)."""
+        """The rows of an earlier run's history.csv up to a step (for a restart); a line
+        cut short by a kill, or otherwise unreadable, is left out."""
         rows = []
-        if path.exists():
-            for line in path.read_text().splitlines()[1:]:
-                values = line.split(",")
-                step = int(values[1])
-                if step <= up_to_step:
-                    rows.append(tuple(int(v) if k == 1 else float(v) for k, v in enumerate(values)))
+        try:
+            lines = path.read_text(encoding="utf-8", errors="replace").splitlines()[1:]
+        except FileNotFoundError:
+            lines = []
+        except OSError as exc:
+            raise OutputError(f"cannot read {path}: {describe(exc)}", path) from exc
+        for line in lines:
+            values = line.split(",")
+            try:
+                row = tuple(int(v) if k == 1 else float(v) for k, v in enumerate(values))
+            except ValueError:
+                continue
+            if len(row) == len(History.COLUMNS) and row[1] <= up_to_step:
+                rows.append(row)
         return History(rows)
 
 
@@ -167,26 +193,27 @@ class Restart:
     step: int
     initial: Totals
 
-    @staticmethod
-    def from_snapshot(snap: dict, dimension: int) -> "Restart":
-        attrs = snap["attrs"]
-        return Restart(particles_from_snapshot(snap, dimension), float(snap["time"]), int(snap["step"]),
-                       Totals.from_json(attrs["initial_totals"]))
-
 
 class Simulation:
     """Runs a Case to t_end, writing snapshots on the way; stops cleanly (last good state
     on disk, a diagnosis) when the state goes bad, and on SIGINT/SIGTERM."""
 
-    def __init__(self, case: Case, out_dir: Path | None, progress=None, restart: Restart | None = None):
-        """out_dir None: run without writing anything (studies and tests)."""
+    def __init__(self, case: Case, out_dir: Path | None, progress=None, restart: Restart | None = None,
+                 run_folder=None, signals: SignalGuard | None = None, particles: Particles | None = None):
+        """out_dir None: run without writing anything (studies and tests). run_folder (a
+        RunFolder, locked and started) records every file written; signals: the caller's
+        guard, else run() installs its own; particles: the initial state if already built."""
         self.case = case
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.progress = progress  # object with start(sim), update(sim), stop(); or None
         self.wall = {"setup": 0.0, "jit_compile": 0.0, "stepping": 0.0, "output": 0.0}
         t0 = time.perf_counter()
         self.restart = restart
-        self.particles = restart.particles if restart else case.initial_particles()
+        self.run_folder = run_folder
+        self.signals = signals
+        self.output_error: str | None = None
+        self.particles = restart.particles if restart else particles if particles is not None \
+            else case.initial_particles()
         self.stepper = case.stepper(self.particles, reorder=restart is None)
         self.stepper.refresh_eos()
         self.t = restart.time if restart else 0.0
@@ -198,7 +225,6 @@ class Simulation:
             else History()
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
-        self.signal_received = None
         self.rejected_steps = 0
         self._good = {name: getattr(self.particles, name).copy() for name in _EVOLVED}
         self.wall["setup"] = time.perf_counter() - t0
@@ -214,16 +240,26 @@ class Simulation:
         self._scan()
         self.wall["jit_compile"] = time.perf_counter() - t0
 
+    def _claim(self, path: Path) -> None:
+        if self.run_folder is not None:
+            self.run_folder.claim(path)
+
     def _open_series(self) -> None:
         if self.out_dir is None:
             return
         deck_text = resolved_deck_text(self.case.deck)
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        for name in ("deck.toml", "history.csv"):
+            self._claim(self.out_dir / name)
         write_text_atomic(self.out_dir / "deck.toml", deck_text)
+        self.history.start(self.out_dir / "history.csv")
         self.attrs = {"deck": deck_text, "gsph_version": __version__, "dimension": self.case.dimension,
                       "units": "SI (m, kg, s, Pa, J/kg)", "initial_totals": self.initial.to_json()}
+        if self.run_folder is not None:
+            self.attrs["run_id"] = self.run_folder.run_id
         self.series = SnapshotSeries(self.out_dir, self.case.output.formats, attrs=self.attrs,
-                                     append=self.restart is not None)
+                                     append=self.restart is not None, claim=self._claim,
+                                     index_seconds=INDEX_SECONDS)
 
     def _write(self) -> None:
         if self.series is None or self._written_step == self.steps:
@@ -231,8 +267,8 @@ class Simulation:
         self._written_step = self.steps
         t0 = time.perf_counter()
         positions, fields = snapshot_fields(self.particles, self.case.materials.any_strength)
+        self.history.append(self.out_dir / "history.csv")  # first: it must reach every snapshot's step
         self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields)
-        write_text_atomic(self.out_dir / "history.csv", self.history.csv())
         self.wall["output"] += time.perf_counter() - t0
 
     def _scan(self, p: Particles | None = None) -> tuple[int, int]:
@@ -283,19 +319,15 @@ class Simulation:
         pos3 = np.zeros((positions.shape[0], 3))
         pos3[:, :positions.shape[1]] = positions
         final = self.out_dir / "failed_state.h5"
-        tmp = final.with_name(f".{final.name}.tmp")
-        write_hdf5(tmp, index=-1, time=diagnosis["time"], step=diagnosis["step"], dt=diagnosis["dt"],
-                   positions=pos3, fields=fields, attrs={**self.attrs, "diagnosis": json.dumps(diagnosis)})
-        tmp.replace(final)
-
-    def _install_signal_handlers(self):
-        if threading.current_thread() is not threading.main_thread():
-            return {}
-
-        def note(signum, frame):
-            self.signal_received = signum
-
-        return {s: signal.signal(s, note) for s in EXIT_SIGNAL}
+        tmp = temp_path(final)
+        self._claim(final)
+        try:
+            write_hdf5(tmp, index=-1, time=diagnosis["time"], step=diagnosis["step"], dt=diagnosis["dt"],
+                       positions=pos3, fields=fields, attrs={**self.attrs, "diagnosis": json.dumps(diagnosis)})
+            tmp.replace(final)
+        except OSError as exc:
+            remove_quietly(tmp)
+            raise OutputError(f"cannot write {final}: {describe(exc)}", final) from exc
 
     def _time_step(self, rate_bound: float) -> float:
         return min(self.stepper.stable_dt(), rate_bound)
@@ -324,18 +356,46 @@ class Simulation:
 
     # -- the loop ------------------------------------------------------------------
     def run(self) -> RunResult:
+        """To t_end, instability or a signal. A file that cannot be written ends the run
+        with status "output failed" (exit code 4; the message in output_error)."""
+        guard = self.signals if self.signals is not None else SignalGuard().install()
+        guard.hold()  # signals are noted from here on, except in the start-up below
+        try:
+            return self._run(guard)
+        except OutputError as exc:
+            self.output_error = str(exc)
+            return self._result("output failed", EXIT_OUTPUT, None)
+        finally:
+            if self.series is not None:
+                try:
+                    self.series.flush()  # the index names every complete snapshot, however the run ends
+                except OutputError:
+                    pass
+            if self.signals is None:
+                guard.restore()
+
+    def _start_up(self, guard: SignalGuard) -> float | None:
+        """Compile and probe the first step's rates; None if a signal came meanwhile."""
+        try:
+            with guard.interruptible():  # a cold compile can take a minute: stop at once
+                self._warm_up()
+                return self._probe_rate_bound()
+        except Interrupted:
+            return None
+
+    def _run(self, guard: SignalGuard) -> RunResult:
         case = self.case
         self._open_series()
-        self._warm_up()
+        rate_bound = self._start_up(guard)
         if self.restart is None:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
+        if rate_bound is None:
+            return self._result("interrupted", guard.exit_code, None)
         every, every_steps = case.output.every, case.output.every_steps
         next_time = next_output_time(self.t, every)
-        rate_bound = self._probe_rate_bound()
         dt0 = self._time_step(rate_bound)
         dt_floor = case.dt_min_fraction * dt0
-        previous = self._install_signal_handlers()
         if self.progress:
             self.progress.start(self)
         t_run = time.perf_counter()
@@ -343,8 +403,8 @@ class Simulation:
         status, code, diagnosis = "completed", 0, None
         try:
             while self.t < case.t_end:
-                if self.signal_received is not None:
-                    status, code = "interrupted", EXIT_SIGNAL[self.signal_received]
+                if guard.received is not None:
+                    status, code = "interrupted", EXIT_SIGNAL[guard.received]
                     break
                 dt = self._time_step(rate_bound)
                 target = min(case.t_end, next_time)
@@ -386,12 +446,12 @@ class Simulation:
                 if self.progress:
                     self.progress.update(self)
         finally:
-            for s, handler in previous.items():
-                signal.signal(s, handler)
             self.wall["stepping"] = time.perf_counter() - t_run - (self.wall["output"] - output_before)
             if self.progress:
                 self.progress.stop()
         self._write()  # the final state: t_end, the last good state, or where the signal stopped us
+        if self.series is not None:
+            self.series.flush()
         return self._result(status, code, diagnosis)
 
     def _result(self, status: str, code: int, diagnosis: dict | None) -> RunResult:
@@ -410,7 +470,8 @@ class Simulation:
         return RunResult(status, code, self.steps, self.t, self.particles.n, wall,
                          dict(self.stepper.times.seconds), conservation,
                          [str(f) for f in self.series.files] if self.series else [], diagnosis,
-                         steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps)
+                         steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps,
+                         output_error=self.output_error)
 
 
 def _subset(p: Particles, k: int) -> Particles:

@@ -80,6 +80,8 @@ def run_point(task: dict) -> dict:
         summary = None
     if summary is None or returncode not in RUN_EXIT_CODES:  # bad input, a crash, or no stepping at all
         return {**row, "status": "failed", "message": _tail(folder / LOG)}
+    if "wall_seconds" not in summary:  # interrupted before its first step
+        return {**row, "status": summary["status"], "skipped": False}
     wall = summary["wall_seconds"]
     row.update(status=summary["status"], steps=summary["steps"], particles=summary["particles"],
                particle_steps=summary["particles"] * summary["steps"], threads=summary["threads"],
