@@ -88,8 +88,10 @@ def main(argv=None) -> int:
         err.print("interrupted before the run started; nothing was written")
         return guard.exit_code
     finally:
-        if guard is not None:
+        if guard is not None and argv is not None:  # a caller gets its handlers back
             guard.restore()
+        elif guard is not None:  # a program absorbs signals until it has exited
+            guard.ignore_until_exit()
 
 
 def _sweep(args, err: Console) -> int:
@@ -199,7 +201,7 @@ def _load_restart(path: Path, case, particles: int, force: bool, err: Console):
     return restart, run_id
 
 
-def _take_folder(out_dir: Path, args, run_id: str | None, guard, err: Console):
+def _take_folder(out_dir: Path, args, run_id: str | None, err: Console):
     """The output folder, locked and started (or resumed by a restart); None (reported) if
     it cannot take this run."""
     from gsph_cli.output import OutputError
@@ -207,12 +209,11 @@ def _take_folder(out_dir: Path, args, run_id: str | None, guard, err: Console):
 
     folder = RunFolder(out_dir)
     try:
-        with guard.held():  # taken whole or not at all
-            folder.lock()
-            if run_id is not None:
-                folder.resume(run_id)
-            else:
-                folder.start(new_run_id(), args.overwrite)
+        folder.lock()
+        if run_id is not None:
+            folder.resume(run_id)
+        else:
+            folder.start(new_run_id(), args.overwrite)
     except (FolderError, OutputError) as exc:
         folder.release()
         err.print(f"error: {exc}")
@@ -238,7 +239,8 @@ def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
         return EXIT_BAD_INPUT
-    folder = _take_folder(out_dir, args, run_id, guard, err)
+    guard.hold()  # from taking the folder on, a signal ends the run with its summary written
+    folder = _take_folder(out_dir, args, run_id, err)
     if folder is None:
         return EXIT_BAD_INPUT
     try:
@@ -263,11 +265,11 @@ def _simulate(case, particles, restart, folder, args, err: Console, guard: Signa
     console = Console(highlight=False, soft_wrap=True, markup=False)
     progress = None if args.quiet else (RichProgress(console) if console.is_terminal else LineProgress(console))
     try:
-        sim = Simulation(case, folder.path, progress, restart, run_folder=folder, signals=guard,
-                         particles=particles)
-    except Interrupted:  # building the neighbour search (a cold compile)
+        with guard.interruptible():  # building the neighbour search can be a cold compile
+            sim = Simulation(case, folder.path, progress, restart, run_folder=folder, signals=guard,
+                             particles=particles)
+    except Interrupted:
         sim = None
-    guard.hold()
     threads = _default_threads(args, particles.n)
     result = sim.run() if sim is not None else None
     summary = _summary(case, args, result, threads, restart, guard)
@@ -308,7 +310,8 @@ def _summary(case, args, result, threads: int, restart, guard: SignalGuard) -> d
                        "time": restart.time if restart else 0.0, "files": []}
     return base | {
         "status": result.status,
-        "exit_code": result.exit_code,
+        # a signal during the final write still says the run was interrupted (the state is complete)
+        "exit_code": guard.exit_code if result.exit_code == 0 and guard.received else result.exit_code,
         "steps": result.steps,
         "rejected_steps": result.rejected_steps,
         "time": result.time,

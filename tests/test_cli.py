@@ -1,6 +1,7 @@
 """`gsph run` end to end on a small deck: outputs, summary, resolved deck, folder safety."""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -110,3 +111,109 @@ def test_paraview_opens_the_run(finished_run):
            str(finished_run / "series.xdmf"), str(finished_run / "series.pvd")]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+# -- the output folder: only the run's own files are ever replaced ------------------------
+
+def _state(folder):
+    return {p.name: (p.read_bytes() if p.is_file() and not p.is_symlink() else os.readlink(p))
+            for p in sorted(folder.iterdir())}
+
+
+def test_overwrite_deletes_exactly_the_runs_files(finished_run, small_deck):
+    """User files that look like snapshots survive --overwrite; the manifest lists what the run wrote."""
+    for name in ("snap_backup_final.h5", "snap_notes.vtu", "snap_99999.h5"):
+        (finished_run / name).write_text("mine")
+    manifest = (finished_run / "gsph_run.txt").read_text().splitlines()
+    assert manifest[0].startswith("# gsph run ") and "snap_00002.h5" in manifest and "summary.json" in manifest
+    assert main(["run", "--quiet", "--overwrite", "--set", "output.every=0", str(small_deck)]) == 0
+    for name in ("snap_backup_final.h5", "snap_notes.vtu", "snap_99999.h5"):
+        assert (finished_run / name).read_text() == "mine"
+    assert sorted(p.name for p in finished_run.glob("snap_0000*.h5")) == ["snap_00000.h5", "snap_00001.h5"]
+
+
+@pytest.mark.parametrize("files", [{"snap_experiment.h5": "mine"}, {"deck.toml": "# mine", "history.csv": "1,2"},
+                                   {"notes.txt": "x"}])
+def test_a_folder_that_is_not_a_run_is_refused_even_with_overwrite(files, small_deck, tmp_path, monkeypatch,
+                                                                     capsys):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    for name, text in files.items():
+        (out / name).write_text(text)
+    for extra in ([], ["--overwrite"]):
+        assert main(["run", "--quiet", *extra, str(small_deck)]) == 2
+        err = capsys.readouterr().err
+        assert "not a gsph run" in err and "Traceback" not in err
+        assert _state(out) == {k: v.encode() for k, v in files.items()}
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(small_deck, tmp_path, monkeypatch, capsys):
+    from gsph_cli.runner.run_folder import RunFolder
+
+    monkeypatch.chdir(tmp_path)
+    holder = RunFolder(tmp_path / "out")
+    holder.lock()  # as a run in another process would
+    try:
+        assert main(["run", "--quiet", str(small_deck)]) == 2
+        assert f"in use by another gsph run (process {os.getpid()})" in capsys.readouterr().err
+        assert list((tmp_path / "out").iterdir()) == []
+    finally:
+        holder.release()
+    assert main(["run", "--quiet", str(small_deck)]) == 0
+
+
+def test_two_concurrent_runs_one_is_refused(small_deck, tmp_path):
+    cmd = [sys.executable, "-m", "gsph_cli.cli", "run", "--quiet", "--set", "case.t_end=0.2", str(small_deck)]
+    procs = [subprocess.Popen(cmd, cwd=tmp_path, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    results = sorted((p.wait(timeout=300), p.stderr.read()) for p in procs)
+    assert [r[0] for r in results] == [0, 2], results
+    assert "in use by another gsph run" in results[1][1] or "already holds a run" in results[1][1]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    deck_text = (tmp_path / "out" / "deck.toml").read_text()
+    assert all(read_snapshot(p)["attrs"]["deck"] == deck_text for p in (tmp_path / "out").glob("snap_*.h5"))
+
+
+def test_restart_continues_the_snapshots_own_folder(small_deck, tmp_path, monkeypatch, capsys):
+    """Without --out a restart goes on in the snapshot's folder, not the deck's output.dir, and
+    refuses a folder that holds another run."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", "--out", "a", str(small_deck)]) == 0
+    assert main(["run", "--quiet", "--set", "bodies.*.spacing=0.02", str(small_deck)]) == 0  # another run, in out/
+    other = _state(tmp_path / "out")
+    snap = tmp_path / "a" / "snap_00001.h5"
+    assert main(["run", "--quiet", "--restart", str(snap), str(small_deck)]) == 0
+    assert _state(tmp_path / "out") == other
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["restarted_from"] == str(snap)
+    capsys.readouterr()
+    assert main(["run", "--quiet", "--out", "out", "--restart", str(snap), str(small_deck)]) == 2
+    assert "holds another run" in capsys.readouterr().err
+    assert _state(tmp_path / "out") == other
+
+
+@pytest.mark.parametrize("change, key", [
+    ("bodies.1.shape.min=[-0.1]", "bodies.1.shape"),  # overlaps the left body
+    ("bodies.0.spacing=5.0", "bodies.0.spacing"),  # no lattice point inside the box
+])
+def test_bodies_that_cannot_be_built_leave_no_folder(change, key, small_deck, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", "--set", change, str(small_deck)]) == 2
+    err = capsys.readouterr().err
+    assert f"{small_deck}: {key}:" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_temporary_names_planted_as_symlinks_are_not_followed(finished_run, small_deck, tmp_path):
+    """Links under the temporaries' names (this process's pid) pointing outside the folder."""
+    from gsph_cli.output.atomic import temp_path, write_text_atomic
+
+    outside = tmp_path / "outside.txt"
+    outside.write_text("precious")
+    for name in ("summary.json", "deck.toml", "history.csv", "series.xdmf", "snap_00000.h5"):
+        temp_path(finished_run / name).symlink_to(outside)
+    write_text_atomic(finished_run / "summary.json", "{}\n")
+    assert outside.read_text() == "precious" and not (finished_run / "summary.json").is_symlink()
+    assert main(["run", "--quiet", "--overwrite", str(small_deck)]) == 0
+    assert outside.read_text() == "precious"
+    assert not [p for p in finished_run.iterdir() if p.is_symlink() or p.name.startswith(".")]

@@ -155,9 +155,11 @@ def test_interruption_saves_state_and_restart_finishes(signum, code, tmp_path):
         assert proc.poll() is None and time.time() < deadline, proc.stderr.read() if proc.poll() else "too slow"
         time.sleep(0.05)
     proc.send_signal(signum)
+    time.sleep(0.01)
+    proc.send_signal(signum)  # a second signal, during the clean-up, is absorbed
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == code, err
-    assert "Traceback" not in err and "--restart" in err
+    assert "Traceback" not in err and ".h5" in err.split("--restart")[1]  # the HDF5 snapshot, not a .vtu
     out = tmp_path / "out"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and 0 < summary["time"] < 2.0
@@ -243,3 +245,220 @@ def test_reorder_mid_run_restarts_bitwise_and_changes_only_round_off(tmp_path, m
     for name, value in _fields(last).items():
         ref = _fields(never)[name][b]
         np.testing.assert_allclose(value[a], ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max(), err_msg=name)
+
+
+# -- restarts from snapshots that do not belong -----------------------------------------
+
+def _edit(path, name, value=None, attr=False, group=False):
+    import h5py
+
+    with h5py.File(path, "r+") as f:
+        target = f.attrs if attr else f
+        if not attr:
+            del f[name]
+        elif name in f.attrs:
+            del f.attrs[name]
+        if group:
+            f.create_group(name)
+        elif value is not None:
+            target[name] = value
+
+
+HOSTILE_SNAPSHOTS = {  # edit of snap_00001.h5 -> words the refusal must contain
+    "material_id out of range": (lambda s: _edit(s, "material_id", np.full(120, 7, dtype=np.int32)), "material_id"),
+    "time NaN": (lambda s: _edit(s, "time", np.nan, attr=True), "time"),
+    "time negative": (lambda s: _edit(s, "time", -1.0, attr=True), "time"),
+    "time a string": (lambda s: _edit(s, "time", "0.01", attr=True), "time: must be a number"),
+    "time an array": (lambda s: _edit(s, "time", np.zeros(3), attr=True), "time: must be a number"),
+    "step missing": (lambda s: _edit(s, "step", attr=True), "step: missing"),
+    "position a group": (lambda s: _edit(s, "position", group=True), "position: must be a dataset"),
+    "density (N, 2)": (lambda s: _edit(s, "density", np.ones((120, 2))), "density: must have shape"),
+    "density as integers": (lambda s: _edit(s, "density", np.ones(120, dtype=np.int64)), "density: must hold"),
+    "zero smoothing lengths": (lambda s: _edit(s, "smoothing_length", np.zeros(120)), "smoothing_length: must be > 0"),
+    "infinite pressure": (lambda s: _edit(s, "pressure", np.full(120, np.inf)), "pressure: must be finite"),
+    "2D positions": (lambda s: _edit(s, "position", np.ones((120, 3))), "position: has components beyond"),
+    "2D snapshot": (lambda s: _edit(s, "dimension", 2, attr=True), "the snapshot is 2D"),
+    "duplicate particle ids": (lambda s: _edit(s, "particle_id", np.zeros(120, dtype=np.int64)), "particle_id"),
+    "initial totals garbage": (lambda s: _edit(s, "initial_totals", "{", attr=True), "initial_totals"),
+    "another run": (lambda s: _edit(s, "run_id", "0" * 32, attr=True), "holds another run"),
+    "no run id": (lambda s: _edit(s, "run_id", attr=True), "run_id: missing"),
+    "changed material constant": (lambda s: _edit(s, "deck", (s.parent / "deck.toml").read_text().replace(
+        "gamma = 1.4", "gamma = 1.6"), attr=True), "materials.gas.eos.gamma: 1.6 in the snapshot, 1.4 now"),
+    "not HDF5": (lambda s: s.write_bytes(b"not hdf5"), "cannot read it"),
+}
+
+
+@pytest.fixture
+def run_to_restart(small_deck, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", str(small_deck)]) == 0
+    return tmp_path / "out"
+
+
+@pytest.mark.parametrize("case", sorted(HOSTILE_SNAPSHOTS))
+def test_a_restart_from_a_snapshot_that_does_not_belong_is_refused(case, run_to_restart, small_deck, capsys):
+    edit, words = HOSTILE_SNAPSHOTS[case]
+    snap = run_to_restart / "snap_00001.h5"
+    edit(snap)
+    before = {p.name: p.read_bytes() for p in run_to_restart.iterdir()}
+    assert main(["run", "--quiet", "--restart", str(snap), str(small_deck)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err, err
+    assert {p.name: p.read_bytes() for p in run_to_restart.iterdir()} == before
+
+
+def test_force_restart_accepts_a_changed_deck_and_says_what_differs(run_to_restart, small_deck, capsys):
+    snap = run_to_restart / "snap_00001.h5"
+    args = ["run", "--quiet", "--set", "scheme.cfl=0.2", "--restart", str(snap), str(small_deck)]
+    assert main(args) == 2
+    assert "scheme.cfl: 0.3 in the snapshot, 0.2 now" in capsys.readouterr().err
+    assert main(args[:1] + ["--force-restart"] + args[1:]) == 0
+    assert "warning" in capsys.readouterr().err and "cfl = 0.2" in (run_to_restart / "deck.toml").read_text()
+    # t_end and the output keys may change without --force-restart
+    assert main(["run", "--quiet", "--set", "case.t_end=0.06", "--set", "output.every=0.01", "--restart",
+                 str(snap), str(small_deck)]) == 0
+
+
+def test_a_restart_with_other_formats_leaves_no_index_naming_deleted_files(run_to_restart, small_deck):
+    snap = run_to_restart / "snap_00001.h5"
+    assert main(["run", "--quiet", "--set", "output.formats=['hdf5']", "--restart", str(snap), str(small_deck)]) == 0
+    for index in ("series.xdmf", "series.pvd"):
+        text = (run_to_restart / index).read_text()
+        named = [m for m in __import__("re").findall(r"snap_\d+\.(?:h5|vtu)", text)]
+        assert named and all((run_to_restart / n).exists() for n in named), (index, named)
+    assert not (run_to_restart / "snap_00002.vtu").exists()
+
+
+# -- signals outside the stepping loop, kills, full disks ---------------------------------
+
+def _gsph(tmp_path, *args, pre="", env=None):
+    """gsph run in a subprocess; pre: Python run first (to patch the package)."""
+    code = f"import sys\n{pre}\nfrom gsph_cli.cli import main\nsys.exit(main())\n"
+    return subprocess.Popen([sys.executable, "-c", code, "run", "--quiet", *args], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _no_temps(out):
+    return not [p.name for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_sigint_during_start_up_exits_130_with_a_summary(small_deck, tmp_path):
+    """A cold JIT cache: the signal arrives while the core compiles, and is acted on at once."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cold_cache")}
+    proc = _gsph(tmp_path, str(small_deck), env=env)
+    deadline = time.time() + 120
+    while not (tmp_path / "out" / "gsph_run.txt").exists():
+        assert proc.poll() is None and time.time() < deadline, proc.stderr.read() if proc.poll() else "too slow"
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)  # a second signal is absorbed
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["exit_code"] == 130
+    assert _no_temps(tmp_path / "out")
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signals_during_the_final_write_exit_with_the_signals_code(signum, code, small_deck, tmp_path):
+    """Two signals while the last snapshot is written: it is written whole, and the summary."""
+    pre = f"""
+import os
+from gsph_cli.output import series
+real = series.SnapshotSeries.write
+def write(self, **kw):
+    if kw["time"] >= 0.05:
+        os.kill(os.getpid(), {int(signum)})
+        os.kill(os.getpid(), {int(signum)})
+    return real(self, **kw)
+series.SnapshotSeries.write = write
+"""
+    proc = _gsph(tmp_path, str(small_deck), pre=pre)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == code and "Traceback" not in err, err
+    out = tmp_path / "out"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["exit_code"] == code and summary["status"] == "completed"
+    assert read_snapshot(out / "snap_00002.h5")["time"] == pytest.approx(0.05) and _no_temps(out)
+
+
+def test_history_survives_a_kill_after_a_snapshot_and_stale_temps_go(small_deck, tmp_path):
+    """SIGKILL right after a snapshot's rename: the restart from it has every step's row once."""
+    pre = """
+import os, signal
+from gsph_cli.output import series
+real = series.SnapshotSeries.write
+def write(self, **kw):
+    out = real(self, **kw)
+    if kw["step"] >= 20:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return out
+series.SnapshotSeries.write = write
+"""
+    args = ["--set", "output.every=0", "--set", "output.every_steps=10", str(small_deck)]
+    proc = _gsph(tmp_path, *args, pre=pre)
+    proc.communicate(timeout=300)
+    assert proc.returncode == -signal.SIGKILL
+    out = tmp_path / "out"
+    for name in (".history.csv.999999999.tmp", f".snap_00005.h5.{os.getpid()}.tmp", ".summary.json.1.tmp"):
+        (out / name).write_text("stale")
+    last = sorted(out.glob("snap_*.h5"))[-1]
+    assert read_snapshot(last)["step"] == 20
+    restart = _gsph(tmp_path, "--restart", str(last), *args)
+    _, err = restart.communicate(timeout=300)
+    assert restart.returncode == 0, err
+    steps = np.genfromtxt(out / "history.csv", delimiter=",", names=True)["step"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert steps.tolist() == list(range(summary["steps"] + 1))
+    assert _no_temps(out)
+
+
+@pytest.mark.parametrize("victim", ["deck.toml", "history.csv", "snap_00001.h5"])
+def test_a_full_disk_on_any_file_exits_4_with_a_summary(victim, small_deck, tmp_path, monkeypatch, capsys):
+    import errno
+
+    from gsph_cli.output import atomic
+
+    real_open, real_fdopen = atomic.open_exclusive, os.fdopen
+
+    def open_exclusive(path, mode="wb"):
+        if victim in str(path):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_open(path, mode)
+
+    def fdopen(fd, mode="r", *a, **k):  # history.csv is appended to, not replaced
+        fh = real_fdopen(fd, mode, *a, **k)
+        if victim == "history.csv" and "a" in mode and os.readlink(f"/proc/self/fd/{fd}").endswith(victim):
+            fh.close()
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return fh
+
+    for module in ("gsph_cli.output.atomic", "gsph_cli.output.hdf5", "gsph_cli.output.series"):
+        monkeypatch.setattr(f"{module}.open_exclusive", open_exclusive)
+    monkeypatch.setattr("gsph_cli.runner.simulation.os.fdopen", fdopen)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", str(small_deck)]) == 4
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and victim in err and "Traceback" not in err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "output failed" and summary["exit_code"] == 4 and victim in summary["error"]
+    if victim == "snap_00001.h5":
+        assert read_snapshot(tmp_path / "out" / "snap_00000.h5")["step"] == 0
+
+
+def test_every_step_output_rewrites_the_index_rarely(small_deck, tmp_path, monkeypatch):
+    """output.every_steps = 1: the XDMF/PVD are rewritten every few seconds, not per snapshot,
+    and at the end name every snapshot."""
+    from gsph_cli.output.series import SnapshotSeries
+
+    staged = []
+    real = SnapshotSeries._stage_text
+    monkeypatch.setattr(SnapshotSeries, "_stage_text", lambda self, final, text: (staged.append(final.name),
+                                                                                 real(self, final, text)))
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", "--set", "output.every_steps=1", str(small_deck)]) == 0
+    snaps = sorted((tmp_path / "out").glob("snap_*.h5"))
+    assert len(snaps) > 40 and staged.count("series.xdmf") <= 5
+    root = ET.parse(tmp_path / "out" / "series.xdmf").getroot()
+    assert len([t for t in root.iter("Time")]) == len(snaps)

@@ -198,7 +198,7 @@ class SnapshotSeries:
 
     def __init__(self, out_dir: Path, formats: Iterable[str],
                  attrs: dict[str, str | int | float], append: bool = False,
-                 claim=None, index_seconds: float = 0.0):
+                 claim=None, index_seconds: float = 0.0, clear: bool = True):
         """formats: any of "hdf5", "xdmf", "vtu" ("xdmf" requires "hdf5").
 
         attrs are stored on every HDF5 snapshot.  append=False starts a new
@@ -212,6 +212,8 @@ class SnapshotSeries:
         files and deleted, so the series stays monotonic in time (also from an
         index file of a format this series does not write).
 
+        clear=False leaves an earlier series alone (a run's folder, whose own
+        manifest has already removed its files: what is left is the user's).
         claim(path) is called before a file first appears under path (the run's
         manifest). index_seconds > 0 rewrites the index files at most that
         often (plus at flush()), so that many snapshots cost linear time.
@@ -236,7 +238,7 @@ class SnapshotSeries:
         self._restart_pending = self.append
         if self.append:
             self._load_existing()
-        else:
+        elif clear:
             self._clear_existing()
 
     # ------------------------------------------------------------------ state

@@ -1,10 +1,10 @@
 """SIGINT/SIGTERM for the whole of a run, from start-up to exit.
 
-The first signal decides the exit code (130/143). While the run starts up (the deck,
-the particles, a cold JIT compile) it raises Interrupted at once, so that a long compile
-does not have to finish first; from the stepping loop on, and inside held() sections
-(files being written), it is only noted, and the run stops at the next step with its
-state saved. Every later signal is absorbed: the clean-up it would cut short is what
+The first signal decides the exit code (130/143). Until the run takes its output folder
+(the deck, the particles) it raises Interrupted at once; from then on it is only noted,
+except inside interruptible() (the JIT compile, a trial step), where it raises, so that
+a long compile does not have to finish first; the stepping loop stops at the next step
+with its state saved. Every later signal is absorbed: the clean-up it would cut short is what
 saves the state.
 """
 
@@ -44,24 +44,21 @@ class SignalGuard:
             signal.signal(s, handler)
         self._previous = {}
 
+    def ignore_until_exit(self) -> None:
+        """For a program about to exit: the interpreter's shutdown resets Python handlers to
+        the default (a late signal would kill it with -2/-15), but leaves SIG_IGN alone."""
+        if self._previous:
+            for s in EXIT_SIGNAL:
+                signal.signal(s, signal.SIG_IGN)
+
     def hold(self) -> None:
         """From now on signals are only noted."""
         self.raising = False
 
     @contextmanager
-    def held(self):
-        """No Interrupted inside (a file being written); a signal noted meanwhile is raised
-        on leaving, if it would have been raised."""
-        was, self.raising = self.raising, False
-        try:
-            yield
-        finally:
-            self.raising = was
-        self._raise_pending()
-
-    @contextmanager
     def interruptible(self):
-        """Interrupted at a signal inside (the JIT compile, the first trial step)."""
+        """Interrupted at a signal inside (the JIT compile, the first trial step), or at
+        once for one noted before."""
         was, self.raising = self.raising, True
         try:
             self._raise_pending()

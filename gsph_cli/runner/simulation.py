@@ -259,7 +259,7 @@ class Simulation:
             self.attrs["run_id"] = self.run_folder.run_id
         self.series = SnapshotSeries(self.out_dir, self.case.output.formats, attrs=self.attrs,
                                      append=self.restart is not None, claim=self._claim,
-                                     index_seconds=INDEX_SECONDS)
+                                     index_seconds=INDEX_SECONDS, clear=self.run_folder is None)
 
     def _write(self) -> None:
         if self.series is None or self._written_step == self.steps:
