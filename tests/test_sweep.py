@@ -368,3 +368,58 @@ def test_sigterm_stops_the_sweep_and_a_rerun_goes_on(sweep_file):
     assert rerun.returncode == 0, rerun.stderr
     assert rerun.stdout.count("finished earlier") == done
     assert len(list(runs.glob("*/point.json"))) == 4
+
+
+@pytest.mark.parametrize("labels, refused", [
+    (['".."', '"GSPH"'], False), (['"../../x"', '"/etc"', '".hidden"'], False), (['".."', '"."'], True),
+    (['"a b"', '"A-B"'], True),
+])
+def test_labels_never_leave_the_sweep_folder(labels, refused, tmp_path):
+    (tmp_path / "base.toml").write_text(SMALL_SOD)
+    axis = "\n".join(f'{label} = {{ "scheme.cfl" = 0.{k + 1} }}' for k, label in enumerate(labels))
+    path = tmp_path / "s.toml"
+    path.write_text(f'[sweep]\nname = "k"\ndeck = "base.toml"\ndir = "{tmp_path / "runs"}"\n[axes.scheme]\n{axis}\n'
+                    '[metrics]\nkind = "riemann"\n')
+    if refused:
+        with pytest.raises(DeckError, match="would share the folder"):
+            load_sweep(path)
+        return
+    from gsph_cli.sweep.execute import task_of
+
+    sweep = load_sweep(path)
+    for point in sweep.points:
+        folder = __import__("pathlib").Path(task_of(sweep, point)["folder"])
+        assert folder.parent == (tmp_path / "runs").resolve() and not folder.name.startswith(".")
+
+
+def test_a_killed_sweep_takes_its_points_with_it(tmp_path):
+    """SIGKILL to the sweep, which cannot pass it on: the running point still stops (SIGTERM
+    from the kernel when its parent dies), saving its state."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "base.toml").write_text(SMALL_SOD)
+    path = tmp_path / "s.toml"
+    path.write_text(f'[sweep]\nname = "k"\ndeck = "base.toml"\ndir = "{tmp_path / "runs"}"\n'
+                    'set = { "output.formats" = ["hdf5"], "case.t_end" = 50.0, "output.every" = 0.0 }\n'
+                    '[metrics]\nkind = "riemann"\n')
+    proc = subprocess.Popen([sys.executable, "-m", "gsph_cli.cli", "sweep", str(path), "--jobs", "1"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children, deadline = [], time.time() + 60
+    while not (tmp_path / "runs" / "base" / "snap_00000.h5").exists():
+        assert proc.poll() is None and time.time() < deadline
+        time.sleep(0.05)
+    for task in os.listdir(f"/proc/{proc.pid}/task"):
+        children += [int(c) for c in open(f"/proc/{proc.pid}/task/{task}/children").read().split()]
+    assert children
+    proc.kill()
+    proc.wait()
+    deadline = time.time() + 60
+    while any(os.path.exists(f"/proc/{c}") and "Z" not in open(f"/proc/{c}/stat").read().split()[2] for c in children):
+        assert time.time() < deadline, "a point outlived the sweep"
+        time.sleep(0.1)
+    summary = json.loads((tmp_path / "runs" / "base" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["exit_code"] == 143

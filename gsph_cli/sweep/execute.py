@@ -8,8 +8,12 @@ point interrupted or killed part-way is run again from the start, so that its co
 measured in one piece.
 """
 
+import ctypes
+import functools
 import hashlib
 import json
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -24,6 +28,7 @@ RESULT = "point.json"
 LOG = "run.log"
 FINAL = ("completed", "unstable")
 RUN_EXIT_CODES = (0, 3, 130, 143)  # gsph run: completed, unstable, interrupted by SIGINT / SIGTERM
+_PR_SET_PDEATHSIG = 1  # prctl option, linux/prctl.h
 
 
 def task_of(sweep, point) -> dict:
@@ -113,13 +118,24 @@ def _run_process(cmd: list[str], log) -> int | None:
     with _RUNNING_LOCK:
         if _STOPPING.is_set():
             return None
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                preexec_fn=functools.partial(_end_with_parent, os.getpid()))
         _RUNNING.add(proc)
     try:
         return proc.wait()
     finally:
         with _RUNNING_LOCK:
             _RUNNING.discard(proc)
+
+
+def _end_with_parent(parent: int) -> None:
+    """In the point's process before exec (Linux): SIGTERM it when the sweep dies, even by
+    SIGKILL, which the sweep cannot pass on; the point then saves its state and exits 143."""
+    if not sys.platform.startswith("linux"):
+        return
+    ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:  # the sweep died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def signal_running(signum: int) -> None:

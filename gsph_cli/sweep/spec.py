@@ -39,7 +39,7 @@ from gsph_cli.deck.load import apply_override, format_override, toml_value
 from gsph_cli.deck.schema import folder, identifier
 from gsph_cli.deck.spec import Derived, Section, Value, Variant
 from gsph_cli.sweep.metrics import riemann_problem
-from gsph_cli.deck.validate import (DeckError, DeckIssue, particle_estimate, parse_toml, resolve,
+from gsph_cli.deck.validate import (DeckError, DeckIssue, particle_estimate, parse_toml, read_text_file, resolve,
                                     resolve_structure, show)
 
 
@@ -172,7 +172,12 @@ def _axis_values(name: str, table, issues: list) -> list[tuple[str, list]]:
 
 
 def _slug(text: str) -> str:
-    return re.sub(r"[^a-z0-9.]+", "-", text.lower()).strip("-") or "x"
+    """A label as one safe path component: letters, digits, '-' and dots between digits
+    or letters only (no '..', no '/', no leading dot), so that a point's folder never
+    leaves sweep.dir."""
+    slug = re.sub(r"[^a-z0-9.]+", "-", text.lower())
+    slug = re.sub(r"\.{2,}|(?<![a-z0-9])\.|\.(?![a-z0-9])", "-", slug)
+    return re.sub(r"-{2,}", "-", slug).strip("-") or "x"
 
 
 def _point_name(labels: list[tuple[str, str, bool]], refine: float | None) -> str:
@@ -186,10 +191,7 @@ def load_sweep(path: Path) -> Sweep:
     """Read and validate a sweep file and every point's deck; DeckError naming the key."""
     path = Path(path)
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DeckError([DeckIssue("", f"cannot read the sweep file: {exc.strerror or exc}")], source) from None
+    text = read_text_file(path, "the sweep file")
     spec, _ = resolve_structure(SWEEP, parse_toml(text, source), source)
     issues: list[DeckIssue] = []
     metrics = spec["metrics"]
@@ -212,11 +214,7 @@ def load_sweep(path: Path) -> Sweep:
     base_path = (path.parent / spec["sweep"]["deck"]).resolve()
     if issues:
         raise DeckError(issues, source)
-    try:
-        base_text = base_path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DeckError([DeckIssue("sweep.deck", f"cannot read {base_path}: {exc.strerror or exc}")],
-                        source) from None
+    base_text = read_text_file(base_path, str(base_path), "sweep.deck", source)
     base = parse_toml(base_text, str(base_path))
     fixed = _flatten(spec["sweep"]["set"])
     refines = tuple(spec["resolution"]["refine"]) if "resolution" in spec else (None,)
