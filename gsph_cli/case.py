@@ -94,8 +94,15 @@ def wall_planes(walls: list) -> tuple[np.ndarray, np.ndarray] | None:
     if not walls:
         return None
     points = np.array([w["point"] for w in walls], dtype=float)
-    normals = np.array([w["normal"] for w in walls], dtype=float)
-    return points, normals / np.linalg.norm(normals, axis=1)[:, None]
+    return points, np.array([unit(w["normal"]) for w in walls])
+
+
+def unit(v) -> np.ndarray:
+    """v / |v|, scaled first so that |v| neither overflows nor underflows ([1e300, 1e300],
+    [1e-320])."""
+    v = np.asarray(v, dtype=float)
+    v = v / np.abs(v).max()
+    return v / np.linalg.norm(v)
 
 
 def material_table(materials: dict) -> MaterialTable:
@@ -148,8 +155,7 @@ def inside_shape(points: np.ndarray, shape: dict) -> np.ndarray:
         return np.all((points >= np.array(shape["min"])) & (points < np.array(shape["max"])), axis=1)
     if shape["kind"] == "sphere":
         return np.sum((points - np.array(shape["centre"])) ** 2, axis=1) < shape["radius"] ** 2
-    axis = np.array(shape["axis"], dtype=float)
-    axis /= np.linalg.norm(axis)
+    axis = unit(shape["axis"])
     rel = points - np.array(shape["base"])
     along = rel @ axis
     radial2 = np.sum(rel**2, axis=1) - along**2
@@ -160,8 +166,7 @@ def _cylinder_points(shape: dict, spacing: float) -> np.ndarray:
     """A lattice in the cylinder's own frame: layers of pitch `spacing` along the axis (flush
     with both ends when the spacing divides the length), each the lattice cells of a square
     grid centred on the axis whose centres fall inside the radius."""
-    axis = np.array(shape["axis"], dtype=float)
-    axis /= np.linalg.norm(axis)
+    axis = unit(shape["axis"])
     helper = np.eye(3)[np.argmin(np.abs(axis))]
     e1 = np.cross(axis, helper)
     e1 /= np.linalg.norm(e1)
@@ -197,6 +202,21 @@ def _refuse_overlaps(x: np.ndarray, body: np.ndarray, spacing: np.ndarray) -> No
                                                         f"half a spacing of each other (e.g. at {x[i].tolist()})")])
 
 
+def _refuse_behind_walls(x: np.ndarray, body: np.ndarray, walls: list) -> None:
+    """Every particle must be on the side of every wall that its normal points to (two
+    walls facing away from each other leave no such side)."""
+    planes = wall_planes(walls)
+    if planes is None:
+        return
+    for k, (point, normal) in enumerate(zip(*planes)):
+        behind = np.flatnonzero((x - point) @ normal < 0.0)
+        if behind.size:
+            i = behind[0]
+            raise DeckError([DeckIssue(f"walls.{k}", f"bodies.{body[i]} lies (partly) behind it, on the side its "
+                                                     f"normal points away from (e.g. at {x[i].tolist()}); the "
+                                                     f"normal points towards the bodies")])
+
+
 def build_particles(deck: dict, materials: MaterialTable) -> Particles:
     dim = deck["case"]["dimension"]
     h_factor = deck["scheme"]["smoothing_factor"]
@@ -216,8 +236,11 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
                                           body.get("pressure") or 0.0)
             e = np.full(n, e0)
         if body["carve"]:  # this body replaces what earlier bodies have inside its shape
-            for part in parts:
+            for a, part in enumerate(parts):
                 keep = ~inside_shape(part["x"], body["shape"])
+                if part["rho"].size and not keep.any():
+                    raise DeckError([DeckIssue(f"bodies.{b}.carve", f"removes every particle of bodies.{a}: "
+                                                                    f"leave that body out instead")])
                 for key in part:
                     part[key] = part[key][keep]
         parts.append(dict(
@@ -225,6 +248,7 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
             h=np.full(n, h_factor * body["spacing"]), m=rho * body["spacing"] ** dim,
             mat=np.full(n, k, dtype=np.int32), body=np.full(n, b, dtype=np.int32)))
     cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    _refuse_behind_walls(cat["x"], cat["body"], deck["walls"])
     _refuse_overlaps(cat["x"], cat["body"], np.concatenate(
         [np.full(len(p["rho"]), body["spacing"]) for p, body in zip(parts, deck["bodies"])]))
     n = len(cat["rho"])

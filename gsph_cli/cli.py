@@ -79,7 +79,7 @@ def main(argv=None) -> int:
             return _sweep(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
-            return _check(deck)
+            return _check(deck, args.deck, err)
         return _run(deck, args, err, guard)
     except DeckError as exc:
         err.print(Text.assemble(("error:", "red"), f" {exc}"))
@@ -117,20 +117,23 @@ def _sweep(args, err: Console) -> int:
     return run_sweep(sweep, args.jobs, args.dask, args.target_error, args.list, console, err)
 
 
-def _check(deck: dict) -> int:
+def _check(deck: dict, deck_path: Path, err: Console) -> int:
     from gsph_cli.case import build_case
-
-    case = build_case(deck)
-    p = case.initial_particles()
-    console = Console(highlight=False, soft_wrap=True)
-    console.print(f"deck OK: case {case.name!r}, {case.dimension}D, t_end = {case.t_end:g} s")
-    for b, name in enumerate(case.body_names):
-        console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
     from gsph_cli.core.integrate import cfl_time_step, update_pressure
 
+    case = build_case(deck)
+    p = _initial_particles(case, deck_path)
     mt = case.materials
     update_pressure(p.n, p.mat, mt.eos, mt.par, p.rho, p.e, p.p, p.c)
     dt = cfl_time_step(p.n, p.h, p.c, p.v, p.rho, p.mat, mt.shear_modulus, case.scheme.cfl)
+    if not dt > 0.0:  # also NaN
+        err.print(f"error: {deck_path}: the first time step would be {dt:g} s (cfl * h / (c + |v|)): check "
+                  f"the bodies' velocity, pressure and spacing and scheme.smoothing_factor")
+        return EXIT_BAD_INPUT
+    console = Console(highlight=False, soft_wrap=True, markup=False)
+    console.print(f"deck OK: case {case.name!r}, {case.dimension}D, t_end = {case.t_end:g} s")
+    for b, name in enumerate(case.body_names):
+        console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
     console.print(f"  {p.n} particles; first dt {dt:.3g} s, so about {case.t_end / dt:.0f} steps "
                   f"(more if the flow speeds up); output to {case.output.dir}")
     return EXIT_OK

@@ -9,7 +9,7 @@ from pathlib import Path
 import tomli_w
 
 from gsph_cli import __version__
-from gsph_cli.deck.validate import DeckError, DeckIssue, parse_toml, resolve
+from gsph_cli.deck.validate import MAX_DEPTH, DeckError, DeckIssue, depth_issue, parse_toml, read_text_file, resolve
 
 
 def parse_override(text: str) -> tuple[list[str], object]:
@@ -20,13 +20,23 @@ def parse_override(text: str) -> tuple[list[str], object]:
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
-        raise DeckError([DeckIssue("", f"--set expects key.path=value, got {text!r}")])
+        raise DeckError([DeckIssue("", f"--set expects key.path=value, got {_short(text)}")])
+    if key.count(".") >= MAX_DEPTH:
+        raise DeckError([DeckIssue("", f"--set: the key has more than {MAX_DEPTH} parts, got {_short(key)}")])
     raw = raw.strip()
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
+    except RecursionError:
+        raise DeckError([DeckIssue(key, f"--set: the value nests more than {MAX_DEPTH} deep")]) from None
+    except ValueError:  # not TOML (or an integer too long to convert): a bare string
         value = raw
+    if depth_issue(value):
+        raise DeckError([DeckIssue(key, f"--set: the value nests more than {MAX_DEPTH} deep")])
     return key.split("."), value
+
+
+def _short(text: str, limit: int = 80) -> str:
+    return repr(text if len(text) <= limit else text[:limit] + "...")
 
 
 def toml_value(value) -> str:
@@ -87,14 +97,10 @@ def _apply(node, parts, value, done):
 def load_deck(path: Path, overrides: list[str] = ()) -> dict:
     """Read, override and validate a deck; raise DeckError naming every bad key."""
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DeckError([DeckIssue("", f"cannot read the deck: {exc.strerror or exc}")], source) from None
-    data = parse_toml(text, source)
+    data = parse_toml(read_text_file(path, "the deck"), source)
     for item in overrides:
-        parts, value = parse_override(item)
         try:
+            parts, value = parse_override(item)
             apply_override(data, parts, value)
         except DeckError as err:
             raise DeckError(err.issues, f"{source} (--set {item})") from None

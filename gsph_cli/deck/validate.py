@@ -8,7 +8,10 @@ types, ranges, choices, defaults filled), then the rules that tie keys together
 import copy
 import difflib
 import math
+import os
 import re
+import stat
+import sys
 import tomllib
 from dataclasses import dataclass
 
@@ -61,9 +64,51 @@ def _kind_name(value) -> str:
             dict: "table"}.get(type(value), type(value).__name__)
 
 
+# Deeper nesting than this is no deck (and would exhaust Python's recursion limit).
+MAX_DEPTH = 32
+# A deck or sweep file is a few kilobytes; this keeps /dev/zero and the like out of memory.
+MAX_FILE_BYTES = 1 << 24
+
+
+def read_text_file(path, what: str, key: str = "", source: str = "") -> str:
+    """The UTF-8 text of a deck or sweep file; DeckError (naming key) for anything that is
+    not a regular, readable, UTF-8 file of sensible size (a FIFO would block, /dev/zero
+    never end)."""
+    def refuse(why):
+        return DeckError([DeckIssue(key, f"cannot read {what}: {why}")], source or str(path))
+
+    try:
+        with open(path, "rb", opener=lambda p, flags: os.open(p, flags | os.O_NONBLOCK)) as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise refuse("not a regular file")
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise refuse(exc.strerror or exc) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise refuse(f"larger than {MAX_FILE_BYTES >> 20} MiB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise refuse(f"not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start})") from None
+
+
+def depth_issue(data) -> str | None:
+    """A message if data nests tables or arrays deeper than MAX_DEPTH (checked without recursion)."""
+    stack = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            return f"tables and arrays nest more than {MAX_DEPTH} deep"
+        children = node.values() if isinstance(node, dict) else node if isinstance(node, list) else ()
+        stack.extend((child, depth + 1) for child in children)
+    return None
+
+
 def parse_toml(text: str, source: str = "") -> dict:
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise DeckError([DeckIssue("", f"TOML nested too deeply (at most {MAX_DEPTH} levels)")], source) from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         where = re.search(r"\(at line (\d+), column (\d+)\)", msg)
@@ -73,6 +118,12 @@ def parse_toml(text: str, source: str = "") -> dict:
         else:
             what = f"TOML syntax error: {what}"
         raise DeckError([DeckIssue("", what)], source) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise DeckError([DeckIssue("", f"TOML value error: {exc}")], source) from None
+    issue = depth_issue(data)
+    if issue:
+        raise DeckError([DeckIssue("", issue)], source)
+    return data
 
 
 class _Resolver:
@@ -230,6 +281,10 @@ def _bad_choice(value, options) -> str:
 
 MAX_PARTICLES = 20_000_000  # about 20 GB of state in 3D: more than this machine class holds
 MAX_SNAPSHOTS = 100_000
+# h / dx beyond this gives each particle ~(2 kappa factor)^d neighbours: no longer SPH, only slow.
+MAX_SMOOTHING_FACTOR = 10.0
+# A Courant number below this would take a million times the steps the CFL limit allows.
+MIN_CFL = 1e-6
 
 
 def particle_estimate(body: dict, dim: int) -> float:
@@ -238,10 +293,19 @@ def particle_estimate(body: dict, dim: int) -> float:
     if shape["kind"] == "box":
         volume = math.prod(max(hi - lo, 0.0) for lo, hi in zip(shape["min"], shape["max"]))
     elif shape["kind"] == "sphere":
-        volume = {1: 2.0, 2: math.pi, 3: 4.0 / 3.0 * math.pi}[dim] * shape["radius"] ** dim
+        volume = {1: 2.0, 2: math.pi, 3: 4.0 / 3.0 * math.pi}[dim] * _power(shape["radius"], dim)
     else:
-        volume = math.pi * shape["radius"] ** 2 * shape["length"]
-    return volume / dx**dim if dx > 0 else math.inf
+        volume = math.pi * _power(shape["radius"], 2) * shape["length"]
+    cell = _power(dx, dim)
+    return volume / cell if cell > 0 else math.inf
+
+
+def _power(x: float, n: int) -> float:
+    """x**n, inf where it overflows (Python's float ** raises)."""
+    try:
+        return x**n
+    except OverflowError:
+        return math.inf
 
 
 def _set(root: dict, path: tuple, value) -> None:
@@ -310,8 +374,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
             for key in ("base", "axis"):
                 if len(shape[key]) != dim:
                     r.fail(path + ("shape", key), f"must have {dim} components, got {show(shape[key])}")
-            if not any(shape["axis"]):
-                r.fail(path + ("shape", "axis"), f"must not be the zero vector, got {show(shape['axis'])}")
+            if not (all(map(math.isfinite, shape["axis"])) and math.hypot(*shape["axis"]) > 0):
+                r.fail(path + ("shape", "axis"), f"must be a finite, non-zero vector, got {show(shape['axis'])}")
             if body["spacing"] > min(2.0 * shape["radius"], shape["length"]):
                 r.fail(path + ("spacing",), f"is larger than the cylinder, got {show(body['spacing'])}")
         if shape["kind"] == "sphere" and body["spacing"] > 2.0 * shape["radius"]:
@@ -353,8 +417,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
             if len(wall[key]) != dim:
                 r.fail(("walls", k, key), f"must have {dim} component{'s' if dim > 1 else ''} "
                                           f"(case.dimension = {dim}), got {show(wall[key])}")
-        if not any(wall["normal"]):
-            r.fail(("walls", k, "normal"), f"must not be the zero vector, got {show(wall['normal'])}")
+        if not (all(map(math.isfinite, wall["normal"])) and math.hypot(*wall["normal"]) > 0):
+            r.fail(("walls", k, "normal"), f"must be a finite, non-zero vector, got {show(wall['normal'])}")
     axes = set()
     for k, per in enumerate(deck["periodic"]):
         path = ("periodic", k)
@@ -387,9 +451,20 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
     if every > 0 and deck["case"]["t_end"] / every > MAX_SNAPSHOTS:
         r.fail(("output", "every"), f"would write {deck['case']['t_end'] / every:.3g} snapshots (at most "
                                     f"{MAX_SNAPSHOTS} allowed), got {show(every)}")
+    if scheme["smoothing_factor"] > MAX_SMOOTHING_FACTOR:
+        r.fail(("scheme", "smoothing_factor"), f"must be at most {MAX_SMOOTHING_FACTOR:g} (h / dx), got "
+                                               f"{show(scheme['smoothing_factor'])}")
+    if scheme["cfl"] < MIN_CFL:
+        r.fail(("scheme", "cfl"), f"must be at least {MIN_CFL:g}, got {show(scheme['cfl'])}")
     total = 0.0
     for k, body in enumerate(deck["bodies"]):
         total += particle_estimate(body, dim)
+        mass = (body.get("density") or 1.0) * _power(body["spacing"], dim)
+        h = min(scheme["smoothing_factor"], MAX_SMOOTHING_FACTOR) * body["spacing"]
+        if not (sys.float_info.min < mass < math.inf and sys.float_info.min < h < math.inf):
+            r.fail(("bodies", k, "spacing"), f"gives a particle mass (density * spacing^{dim} = {mass:g}) or "
+                                             f"smoothing length ({h:g}) outside floating point, got "
+                                             f"{show(body['spacing'])}")
     if total > MAX_PARTICLES:
         r.fail(("bodies",), f"the bodies would hold about {total:.3g} particles, more than the {MAX_PARTICLES:,} "
                             f"gsph accepts in one run; raise bodies.<i>.spacing")
@@ -397,5 +472,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
     if "xdmf" in formats and "hdf5" not in formats:
         r.fail(("output", "formats"), f"xdmf needs hdf5 (the XDMF file indexes the HDF5 snapshots), "
                                       f"got {show(formats)}")
+    if not formats:
+        r.fail(("output", "formats"), "must name at least one format (the initial and final states are always "
+                                      "written)")
     if len(set(formats)) != len(formats):
         r.fail(("output", "formats"), f"lists a format twice, got {show(formats)}")
