@@ -217,3 +217,18 @@ def test_temporary_names_planted_as_symlinks_are_not_followed(finished_run, smal
     assert main(["run", "--quiet", "--overwrite", str(small_deck)]) == 0
     assert outside.read_text() == "precious"
     assert not [p for p in finished_run.iterdir() if p.is_symlink() or p.name.startswith(".")]
+
+
+def test_user_text_with_markup_is_printed_as_it_is(small_deck, tmp_path):
+    """--out 'runs/mk[/b]' runs to the end and the summary names the folder (Rich markup off)."""
+    proc = subprocess.run([sys.executable, "-m", "gsph_cli.cli", "run", "--out", "runs/mk[/b]", str(small_deck)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "runs/mk[/b]" in proc.stdout and (tmp_path / "runs" / "mk[/b]" / "summary.json").exists()
+
+
+def test_an_output_folder_name_too_long_is_refused(small_deck, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", "--out", "x" * 300, str(small_deck)]) == 2
+    err = capsys.readouterr().err
+    assert "File name too long" in err and "Traceback" not in err

@@ -288,7 +288,7 @@ NEW_KEYS = [
     ("bodies.1.carve=1", "bodies.1.carve: must be true or false, got 1"),
     ("periodic=[{axis=1, min=0.0, max=1.0}]", "periodic.0.axis: must be below case.dimension = 1, got 1"),
     ("periodic=[{axis=0, min=1.0, max=0.0}]", "periodic.0.max: must exceed periodic.0.min"),
-    ("walls=[{point=[0.0], normal=[0.0]}]", "walls.0.normal: must be a finite, non-zero vector"),
+    ("walls=[{point=[0.0], normal=[0.0]}]", "walls.0.normal: must not be the zero vector"),
     ("walls=[{point=[0.0, 0.0], normal=[1.0]}]", "walls.0.point: must have 1 component"),
 ]
 

@@ -374,8 +374,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
             for key in ("base", "axis"):
                 if len(shape[key]) != dim:
                     r.fail(path + ("shape", key), f"must have {dim} components, got {show(shape[key])}")
-            if not (all(map(math.isfinite, shape["axis"])) and math.hypot(*shape["axis"]) > 0):
-                r.fail(path + ("shape", "axis"), f"must be a finite, non-zero vector, got {show(shape['axis'])}")
+            if not math.hypot(*shape["axis"]) > 0:
+                r.fail(path + ("shape", "axis"), f"must not be the zero vector, got {show(shape['axis'])}")
             if body["spacing"] > min(2.0 * shape["radius"], shape["length"]):
                 r.fail(path + ("spacing",), f"is larger than the cylinder, got {show(body['spacing'])}")
         if shape["kind"] == "sphere" and body["spacing"] > 2.0 * shape["radius"]:
@@ -417,8 +417,8 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
             if len(wall[key]) != dim:
                 r.fail(("walls", k, key), f"must have {dim} component{'s' if dim > 1 else ''} "
                                           f"(case.dimension = {dim}), got {show(wall[key])}")
-        if not (all(map(math.isfinite, wall["normal"])) and math.hypot(*wall["normal"]) > 0):
-            r.fail(("walls", k, "normal"), f"must be a finite, non-zero vector, got {show(wall['normal'])}")
+        if not math.hypot(*wall["normal"]) > 0:  # hypot: no underflow of [1e-320]
+            r.fail(("walls", k, "normal"), f"must not be the zero vector, got {show(wall['normal'])}")
     axes = set()
     for k, per in enumerate(deck["periodic"]):
         path = ("periodic", k)
