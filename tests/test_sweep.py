@@ -396,7 +396,6 @@ def test_a_killed_sweep_takes_its_points_with_it(tmp_path):
     """SIGKILL to the sweep, which cannot pass it on: the running point still stops (SIGTERM
     from the kernel when its parent dies), saving its state."""
     import os
-    import signal
     import subprocess
     import sys
     import time
