@@ -323,6 +323,7 @@ def _summary(case, args, result, threads: int, restart, guard: SignalGuard) -> d
         "wall_seconds": result.wall,
         "stage_seconds": result.stages,
         "conservation": result.conservation,
+        "energy_budget": result.energy_budget,
         "diagnosis": result.diagnosis,
         "error": result.output_error,
         "files": result.files,

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from gsph_cli import __version__
+from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
@@ -36,7 +37,7 @@ EXIT_OUTPUT = 4
 INDEX_SECONDS = 2.0
 
 # What a step changes; kept from the step before so an unstable step can be undone.
-_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p")
+_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p")
 _DIAGNOSED = 10  # offending particles listed in a diagnosis
 _PROBE_HALVINGS = 30
 _RETRIES = 10  # halvings of a rejected step before the run is declared unstable
@@ -77,6 +78,7 @@ class RunResult:
     conservation: dict
     files: list = field(default_factory=list)
     diagnosis: dict | None = None
+    energy_budget: dict = field(default_factory=dict)
     steps_taken: int = 0  # steps of this invocation (a restart starts from a later step)
     rejected_steps: int = 0  # steps that spoiled the state and were retried at half the size
     output_error: str | None = None  # why output failed (status "output failed")
@@ -93,7 +95,8 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     n, d = p.n, p.dimension
     vel = np.zeros((n, 3))
     vel[:, :d] = p.v
-    extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1")] if strength else []
+    extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1"),
+             Field("plastic_work", p.w_p, "J/kg")] if strength else []
     return p.x, extra + [
         Field("velocity", vel, "m/s"),
         Field("density", p.rho, "kg/m^3"),
@@ -125,16 +128,28 @@ class History:
     the rows up to its snapshot's step and drops a torn last line."""
 
     COLUMNS = ("time", "step", "dt", "kinetic_energy", "internal_energy", "total_energy",
-               "max_pressure", "min_pressure")
+               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation")
 
-    def __init__(self, rows=None):
+    def __init__(self, shear_modulus: np.ndarray, rows=None):
+        self.shear_modulus = shear_modulus
         self.rows: list[tuple] = list(rows or [])
+        self.parts = None  # the energy parts of the last row recorded
         self._saved = 0  # rows already in the file
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
-        kinetic = 0.5 * float(np.sum(p.m * np.einsum("ij,ij->i", p.v, p.v)))
-        internal = float(np.sum(p.m * p.e))  # not np.dot: BLAS threads (gsph_cli/__init__.py)
-        self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min())))
+        """One row; the energy budget (analysis.energy) against the first row's."""
+        kinetic, internal, plastic, shear = self.parts = energy_parts(p, self.shear_modulus)
+        start = (self.rows[0][4], self.rows[0][8], self.rows[0][9]) if self.rows else (internal, plastic, shear)
+        self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min()),
+                          plastic, shear, numerical_dissipation(internal, plastic, shear, start)))
+
+    def budget(self) -> dict:
+        """The energy budget of the last row against the first (summary.json); empty if
+        no row was recorded (a restart stopped before its first step)."""
+        if self.parts is None:
+            return {}
+        first = self.rows[0]
+        return budget(self.parts, (first[3], first[4], first[8], first[9]))
 
     def csv(self) -> str:
         return ",".join(self.COLUMNS) + "\n" + self._lines(self.rows)
@@ -163,25 +178,24 @@ class History:
         self._saved = len(self.rows)
 
     @staticmethod
-    def read(path: Path, up_to_step: int) -> "History":
-        """The rows of an earlier run's history.csv up to a step (for a restart); a line
-        cut short by a kill, or otherwise unreadable, is left out."""
-        rows = []
+    def read(path: Path, up_to_step: int, shear_modulus: np.ndarray) -> "History":
+        """The rows of an earlier run's history.csv up to a step (for a restart); a last
+        line cut short by a kill (no newline), or a line otherwise unreadable, is left out."""
         try:
-            lines = path.read_text(encoding="utf-8", errors="replace").splitlines()[1:]
+            text = path.read_text(encoding="utf-8", errors="replace")
         except FileNotFoundError:
-            lines = []
+            text = ""
         except OSError as exc:
             raise OutputError(f"cannot read {path}: {describe(exc)}", path) from exc
-        for line in lines:
-            values = line.split(",")
+        rows = []
+        for line in text.split("\n")[1:-1]:  # the header; the text after the last newline
             try:
-                row = tuple(int(v) if k == 1 else float(v) for k, v in enumerate(values))
+                row = tuple(int(v) if k == 1 else float(v) for k, v in enumerate(line.split(",")))
             except ValueError:
                 continue
-            if len(row) == len(History.COLUMNS) and row[1] <= up_to_step:
-                rows.append(row)
-        return History(rows)
+            if len(row) <= len(History.COLUMNS) and row[1] <= up_to_step:  # (an older version's
+                rows.append(row + (float("nan"),) * (len(History.COLUMNS) - len(row)))  # lacks the budget)
+        return History(shear_modulus, rows)
 
 
 @dataclass(frozen=True)
@@ -221,8 +235,9 @@ class Simulation:
         self.first_step = self.steps
         self.dt = 0.0
         self.initial = restart.initial if restart else Totals.of(self.particles)
-        self.history = History.read(self.out_dir / "history.csv", self.steps) if restart and self.out_dir \
-            else History()
+        shear = case.materials.shear_modulus
+        self.history = History.read(self.out_dir / "history.csv", self.steps, shear) if restart and self.out_dir \
+            else History(shear)
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.rejected_steps = 0
@@ -471,7 +486,7 @@ class Simulation:
                          dict(self.stepper.times.seconds), conservation,
                          [str(f) for f in self.series.files] if self.series else [], diagnosis,
                          steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps,
-                         output_error=self.output_error)
+                         energy_budget=self.history.budget(), output_error=self.output_error)
 
 
 def _subset(p: Particles, k: int) -> Particles:
