@@ -316,6 +316,8 @@ def test_velocity_fields(tmp_path):
                              "wavelength = 0.4, phase = 0.25 }")
                     .replace("pressure = 0.1", "pressure = 0.1\n"
                              "velocity_field = { kind = \"rotation\", centre = [0.3, 0.05], omega = [0.0, 0.0, 3.0] }"))
+    from gsph_cli.case import build_case
+
     case = build_case(load_deck(deck))
     p = case.initial_particles()
     left, right = p.body == 0, p.body == 1
