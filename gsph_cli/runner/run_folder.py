@@ -25,6 +25,7 @@ _HEADER_RE = re.compile(r"# gsph run ([0-9a-f]{32})\b")
 # The names a run writes under, whose temporaries (.NAME.<pid>.tmp) a new holder of the lock removes.
 _OWNED_RE = re.compile(r"snap_\d{5,}\.(?:h5|vtu)|series\.(?:xdmf|pvd)|deck\.toml|history\.csv|summary\.json"
                        r"|failed_state\.h5|gsph_run\.txt|gsph-write-test")
+_TEMP_RE = re.compile(r"\.(.+)\.\d+\.tmp")
 
 
 class FolderError(Exception):
@@ -64,7 +65,6 @@ class RunFolder:
             raise FolderError(f"output folder {self.path} is in use by another gsph run ({who}); wait for it to "
                               f"end or choose another folder with --out") from None
         self._lock_fd = fd
-        remove_stale_temps(self.path, _OWNED_RE, any_pid=True)  # nobody else writes here now
 
     def release(self) -> None:
         if self._manifest is not None:
@@ -91,14 +91,20 @@ class RunFolder:
         return head[1], names
 
     def foreign(self, recorded: list[str]) -> list[str]:
-        """Names in the folder that neither this run's manifest nor the sweep accounts for."""
+        """Names in the folder that neither this run's manifest nor the sweep accounts for
+        (a killed run's temporaries are its own)."""
         known = set(recorded) | {MANIFEST, *SWEEP_FILES}
-        return sorted(n for n in os.listdir(self.path) if n not in known)
+
+        def ours(name):
+            temp = _TEMP_RE.fullmatch(name)
+            return name in known or bool(temp and _OWNED_RE.fullmatch(temp[1]))
+
+        return sorted(n for n in os.listdir(self.path) if not ours(n))
 
     # -- starting, and recording files ------------------------------------------------
-    def start(self, run_id: str, overwrite: bool) -> list[str]:
+    def start(self, run_id: str, overwrite: bool) -> None:
         """Take the folder for a new run (deleting exactly the old run's files when
-        overwrite); returns the names deleted. FolderError if it holds anything else."""
+        overwrite). FolderError if it holds anything else."""
         old_id, old = self.recorded()
         strangers = self.foreign(old)
         if old_id is None and strangers:
@@ -108,12 +114,12 @@ class RunFolder:
             raise FolderError(f"output folder {self.path} already holds a run ({len(old)} files, e.g. "
                               f"{(old or [MANIFEST])[0]}); pass --overwrite to replace it, --restart to continue "
                               f"it, or choose another folder with --out")
-        deleted = [n for n in self._index_first(old) if self._unlink(n)]
+        for name in self._index_first(old):
+            self._unlink(name)
         self._unlink(MANIFEST)  # last: until here it names what is left
         self.run_id = run_id
         write_text_atomic(self.path / MANIFEST, _HEADER.format(run_id=run_id))
         self._open()
-        return deleted
 
     def resume(self, run_id: str) -> None:
         """Continue the run run_id here (a restart). FolderError if the folder holds another
@@ -129,6 +135,13 @@ class RunFolder:
         self.run_id, self._names = run_id, set(old)
         self._open()
 
+    def _open(self) -> None:
+        """Append to the manifest; first remove the temporaries of killed runs (with the lock
+        held, nobody else writes here)."""
+        remove_stale_temps(self.path, _OWNED_RE, any_pid=True)
+        fd = os.open(self.path / MANIFEST, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
+        self._manifest = os.fdopen(fd, "a", encoding="utf-8", newline="\n")
+
     def claim(self, path: Path) -> None:
         """Record a file of the run before it is first written."""
         name = Path(path).name
@@ -142,21 +155,16 @@ class RunFolder:
             raise OutputError(f"cannot write {self.path / MANIFEST}: {describe(exc)}", self.path / MANIFEST) from exc
         self._names.add(name)
 
-    def _open(self) -> None:
-        fd = os.open(self.path / MANIFEST, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
-        self._manifest = os.fdopen(fd, "a", encoding="utf-8", newline="\n")
-
     @staticmethod
     def _index_first(names: list[str]) -> list[str]:
         """The index files before the snapshots, so that they never name a deleted file."""
         return sorted(names, key=lambda n: not n.startswith("series."))
 
-    def _unlink(self, name: str) -> bool:
+    def _unlink(self, name: str) -> None:
         try:
             os.unlink(self.path / name)  # a symlink is removed itself, never its target
-            return True
         except FileNotFoundError:
-            return False
+            pass
         except IsADirectoryError:
             raise FolderError(f"output folder {self.path}: {name} is a folder where the run keeps a file") from None
         except OSError as exc:
