@@ -8,6 +8,7 @@ SIGINT/SIGTERM; 1 an internal error (a bug: please report it).
 import argparse
 import json
 import os
+import stat
 import sys
 from pathlib import Path
 
@@ -190,7 +191,12 @@ def _load_restart(path: Path, case, particles: int, force: bool, err: Console):
     deck; None (reported) if it does not belong."""
     from gsph_cli.runner.restart import RestartError, load_restart
 
-    if not path.is_file():
+    try:
+        regular = stat.S_ISREG(path.stat().st_mode)  # a FIFO would block the HDF5 library
+    except OSError as exc:
+        err.print(f"error: --restart {path}: {exc.strerror}")
+        return None
+    if not regular:
         err.print(f"error: --restart {path}: not a snapshot file")
         return None
     try:

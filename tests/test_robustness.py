@@ -462,3 +462,17 @@ def test_every_step_output_rewrites_the_index_rarely(small_deck, tmp_path, monke
     assert len(snaps) > 40 and staged.count("series.xdmf") <= 5
     root = ET.parse(tmp_path / "out" / "series.xdmf").getroot()
     assert len([t for t in root.iter("Time")]) == len(snaps)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder", "long name", "missing"])
+def test_a_restart_from_something_that_is_no_file_is_refused(kind, small_deck, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / ("x" * 300 if kind == "long name" else kind)
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "folder":
+        path.mkdir()
+    assert main(["run", "--quiet", "--restart", str(path), str(small_deck)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --restart {path}") and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
