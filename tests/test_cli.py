@@ -130,6 +130,10 @@ def test_overwrite_deletes_exactly_the_runs_files(finished_run, small_deck):
     for name in ("snap_backup_final.h5", "snap_notes.vtu", "snap_99999.h5"):
         assert (finished_run / name).read_text() == "mine"
     assert sorted(p.name for p in finished_run.glob("snap_0000*.h5")) == ["snap_00000.h5", "snap_00001.h5"]
+    # a restart continues the run's own series, not a file merely named like a snapshot
+    assert main(["run", "--quiet", "--set", "output.every=0.01", "--restart", str(finished_run / "snap_00000.h5"),
+                 str(small_deck)]) == 0
+    assert (finished_run / "snap_99999.h5").read_text() == "mine" and (finished_run / "snap_00002.h5").exists()
 
 
 @pytest.mark.parametrize("files", [{"snap_experiment.h5": "mine"}, {"deck.toml": "# mine", "history.csv": "1,2"},

@@ -198,7 +198,7 @@ class SnapshotSeries:
 
     def __init__(self, out_dir: Path, formats: Iterable[str],
                  attrs: dict[str, str | int | float], append: bool = False,
-                 claim=None, index_seconds: float = 0.0, clear: bool = True):
+                 claim=None, index_seconds: float = 0.0, clear: bool = True, owned=None):
         """formats: any of "hdf5", "xdmf", "vtu" ("xdmf" requires "hdf5").
 
         attrs are stored on every HDF5 snapshot.  append=False starts a new
@@ -213,7 +213,9 @@ class SnapshotSeries:
         index file of a format this series does not write).
 
         clear=False leaves an earlier series alone (a run's folder, whose own
-        manifest has already removed its files: what is left is the user's).
+        manifest has already removed its files: what is left is the user's);
+        owned (a set of file names, the manifest's) limits the series that
+        append=True continues to those files.
         claim(path) is called before a file first appears under path (the run's
         manifest). index_seconds > 0 rewrites the index files at most that
         often (plus at flush()), so that many snapshots cost linear time.
@@ -230,6 +232,7 @@ class SnapshotSeries:
         self._written: dict[Path, None] = {}  # ordered set
         self._to_delete: list[Path] = []
         self._claim = claim or (lambda path: None)
+        self._owned = owned
         self.index_seconds = float(index_seconds)
         self._index_time = -np.inf  # when the index files were last written
         self._dirty = False  # snapshots not yet in the index files
@@ -268,7 +271,7 @@ class SnapshotSeries:
                               self.out_dir) from exc
         for name in names:
             m = _SNAP_RE.fullmatch(name)
-            if m:
+            if m and (self._owned is None or name in self._owned):
                 found.setdefault(int(m[1]), {})[m[2]] = self.out_dir / name
         return found
 

@@ -142,6 +142,11 @@ class RunFolder:
         fd = os.open(self.path / MANIFEST, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0))
         self._manifest = os.fdopen(fd, "a", encoding="utf-8", newline="\n")
 
+    @property
+    def names(self) -> frozenset:
+        """The files the manifest names so far."""
+        return frozenset(self._names)
+
     def claim(self, path: Path) -> None:
         """Record a file of the run before it is first written."""
         name = Path(path).name

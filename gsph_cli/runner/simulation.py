@@ -274,7 +274,8 @@ class Simulation:
             self.attrs["run_id"] = self.run_folder.run_id
         self.series = SnapshotSeries(self.out_dir, self.case.output.formats, attrs=self.attrs,
                                      append=self.restart is not None, claim=self._claim,
-                                     index_seconds=INDEX_SECONDS, clear=self.run_folder is None)
+                                     index_seconds=INDEX_SECONDS, clear=self.run_folder is None,
+                                     owned=self.run_folder.names if self.run_folder is not None else None)
 
     def _write(self) -> None:
         if self.series is None or self._written_step == self.steps:
