@@ -69,8 +69,9 @@ def _read(f: h5py.File, case: Case, n: int) -> tuple[dict, dict, list[str]]:
     shapes = {"position": (n, 3), "velocity": (n, 3), **{k: (n,) for k in _SCALARS + _IDS}}
     if case.materials.any_strength:
         shapes |= {"stress_deviator": (n, 3, 3), "plastic_strain": (n,)}
-        if "plastic_work" in f:  # (an older version's snapshot lacks it: zero)
-            shapes["plastic_work"] = (n,)
+        for name in ("plastic_work", "deviatoric_work"):  # (an older version's snapshot lacks them: zero)
+            if name in f:
+                shapes[name] = (n,)
     pos = f.get("position")
     if isinstance(pos, h5py.Dataset) and pos.ndim >= 1 and pos.shape[0] != n:
         problems.append(f"the snapshot has {pos.shape[0]} particles, the deck makes {n}; restart with the deck that "
@@ -191,7 +192,9 @@ def _particles(d: dict, dimension: int) -> Particles:
         tau=np.ascontiguousarray(d["stress_deviator"], dtype=np.float64) if "stress_deviator" in d
         else np.zeros((n, 3, 3)),
         eps_p=np.ascontiguousarray(d["plastic_strain"], dtype=np.float64) if "plastic_strain" in d else np.zeros(n),
-        w_p=np.ascontiguousarray(d["plastic_work"], dtype=np.float64) if "plastic_work" in d else np.zeros(n))
+        w_p=np.ascontiguousarray(d["plastic_work"], dtype=np.float64) if "plastic_work" in d else np.zeros(n),
+        w_dev=np.ascontiguousarray(d["deviatoric_work"], dtype=np.float64) if "deviatoric_work" in d
+        else np.zeros(n))
 
 
 def deck_differences(snapshot_deck: str, deck: dict) -> list[str]:

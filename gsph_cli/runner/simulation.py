@@ -37,7 +37,7 @@ EXIT_OUTPUT = 4
 INDEX_SECONDS = 2.0
 
 # What a step changes; kept from the step before so an unstable step can be undone.
-_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p")
+_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p", "w_dev")
 _DIAGNOSED = 10  # offending particles listed in a diagnosis
 _PROBE_HALVINGS = 30
 _RETRIES = 10  # halvings of a rejected step before the run is declared unstable
@@ -96,7 +96,7 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     vel = np.zeros((n, 3))
     vel[:, :d] = p.v
     extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1"),
-             Field("plastic_work", p.w_p, "J/kg")] if strength else []
+             Field("plastic_work", p.w_p, "J/kg"), Field("deviatoric_work", p.w_dev, "J/kg")] if strength else []
     return p.x, extra + [
         Field("velocity", vel, "m/s"),
         Field("density", p.rho, "kg/m^3"),
@@ -128,7 +128,8 @@ class History:
     the rows up to its snapshot's step and drops a torn last line."""
 
     COLUMNS = ("time", "step", "dt", "kinetic_energy", "internal_energy", "total_energy",
-               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation")
+               "max_pressure", "min_pressure", "plastic_work", "elastic_shear_energy", "numerical_dissipation",
+               "deviatoric_work")
 
     def __init__(self, shear_modulus: np.ndarray, rows=None):
         self.shear_modulus = shear_modulus
@@ -138,10 +139,10 @@ class History:
 
     def record(self, t: float, step: int, dt: float, p: Particles) -> None:
         """One row; the energy budget (analysis.energy) against the first row's."""
-        kinetic, internal, plastic, shear = self.parts = energy_parts(p, self.shear_modulus)
+        kinetic, internal, plastic, shear, deviatoric = self.parts = energy_parts(p, self.shear_modulus)
         start = (self.rows[0][4], self.rows[0][8], self.rows[0][9]) if self.rows else (internal, plastic, shear)
         self.rows.append((t, step, dt, kinetic, internal, kinetic + internal, float(p.p.max()), float(p.p.min()),
-                          plastic, shear, numerical_dissipation(internal, plastic, shear, start)))
+                          plastic, shear, numerical_dissipation(internal, plastic, shear, start), deviatoric))
 
     def budget(self) -> dict:
         """The energy budget of the last row against the first (summary.json); empty if
@@ -149,7 +150,7 @@ class History:
         if self.parts is None:
             return {}
         first = self.rows[0]
-        return budget(self.parts, (first[3], first[4], first[8], first[9]))
+        return budget(self.parts, (first[3], first[4], first[8], first[9], first[11]))
 
     def csv(self) -> str:
         return ",".join(self.COLUMNS) + "\n" + self._lines(self.rows)
