@@ -11,6 +11,7 @@ from gsph_cli.core.hydro import RIEMANN_CODES
 from gsph_cli.core.state import MaterialTable, Particles
 from gsph_cli.core.stepper import GodunovStepper, SchemeConfig
 from gsph_cli.deck import DeckError, DeckIssue
+from gsph_cli.lattice import inside_shape, layout
 from gsph_cli.physics.eos import EOS_CODES, EOS_PARAMETERS, N_EOS_PARAMETERS, eos_energy_from_pressure
 from gsph_cli.physics.kernels import KERNEL_CODES
 
@@ -120,62 +121,9 @@ def material_table(materials: dict) -> MaterialTable:
     return MaterialTable(names, eos, par, shear, yield_stress, hardening)
 
 
-def lattice_points(shape: dict, spacing: float, dimension: int) -> np.ndarray:
-    """Centres of the cells of a square lattice of pitch `spacing` inside `shape`.
-
-    A box is filled with floor(extent / spacing) cells per axis, centred in the box
-    (flush with its faces when the spacing divides the extent); a sphere takes the
-    cells of a lattice centred on its centre whose centres lie inside it."""
-    if shape["kind"] == "box":
-        lo, hi = np.array(shape["min"]), np.array(shape["max"])
-        counts = np.floor((hi - lo) / spacing * (1.0 + 1e-12)).astype(int)
-        margin = 0.5 * ((hi - lo) - counts * spacing)
-        axes = [lo[a] + margin[a] + spacing * (np.arange(counts[a]) + 0.5) for a in range(dimension)]
-    elif shape["kind"] == "sphere":
-        centre, radius = np.array(shape["centre"]), shape["radius"]
-        k = int(np.ceil(radius / spacing))
-        axes = [centre[a] + spacing * (np.arange(-k, k) + 0.5) for a in range(dimension)]
-    else:
-        return _cylinder_points(shape, spacing)
-    grid = np.meshgrid(*axes, indexing="ij")
-    points = np.stack([g.ravel() for g in grid], axis=1)
-    return points[inside_shape(points, shape)] if shape["kind"] == "sphere" else points
-
-
-def inside_shape(points: np.ndarray, shape: dict) -> np.ndarray:
-    """Which points lie inside the shape (boxes: min <= x < max)."""
-    if shape["kind"] == "box":
-        return np.all((points >= np.array(shape["min"])) & (points < np.array(shape["max"])), axis=1)
-    if shape["kind"] == "sphere":
-        return np.sum((points - np.array(shape["centre"])) ** 2, axis=1) < shape["radius"] ** 2
-    axis = np.array(shape["axis"], dtype=float)
-    axis /= np.linalg.norm(axis)
-    rel = points - np.array(shape["base"])
-    along = rel @ axis
-    radial2 = np.sum(rel**2, axis=1) - along**2
-    return (along >= 0.0) & (along < shape["length"]) & (radial2 < shape["radius"] ** 2)
-
-
-def _cylinder_points(shape: dict, spacing: float) -> np.ndarray:
-    """A lattice in the cylinder's own frame: layers of pitch `spacing` along the axis (flush
-    with both ends when the spacing divides the length), each the lattice cells of a square
-    grid centred on the axis whose centres fall inside the radius."""
-    axis = np.array(shape["axis"], dtype=float)
-    axis /= np.linalg.norm(axis)
-    helper = np.eye(3)[np.argmin(np.abs(axis))]
-    e1 = np.cross(axis, helper)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
-    layers = int(np.floor(shape["length"] / spacing * (1.0 + 1e-12)))
-    along = 0.5 * (shape["length"] - layers * spacing) + spacing * (np.arange(layers) + 0.5)
-    k = int(np.ceil(shape["radius"] / spacing))
-    across = spacing * (np.arange(-k, k) + 0.5)
-    a, b = np.meshgrid(across, across, indexing="ij")
-    disc = a.ravel() ** 2 + b.ravel() ** 2 < shape["radius"] ** 2
-    a, b = a.ravel()[disc], b.ravel()[disc]
-    s = np.repeat(along, len(a))
-    a, b = np.tile(a, layers), np.tile(b, layers)
-    return np.array(shape["base"]) + s[:, None] * axis + a[:, None] * e1 + b[:, None] * e2
+def lattice_points(shape: dict, spacing: float, dimension: int, lattice: str = "cubic") -> np.ndarray:
+    """Positions of the particles of `lattice` (gsph_cli/lattice.py) filling `shape`."""
+    return layout(shape, spacing, dimension, lattice)[0]
 
 
 def _refuse_overlaps(x: np.ndarray, body: np.ndarray, spacing: np.ndarray) -> None:
@@ -197,12 +145,31 @@ def _refuse_overlaps(x: np.ndarray, body: np.ndarray, spacing: np.ndarray) -> No
                                                         f"half a spacing of each other (e.g. at {x[i].tolist()})")])
 
 
+def _refuse_shape_overlaps(parts: list, bodies: list) -> None:
+    """A particle of one body inside another body's shape means the shapes overlap (unless
+    the later body carves the earlier). Lattices fitted to their shapes do not line up with
+    each other, so two overlapping bodies need not put particles in one cell of
+    _refuse_overlaps; but a particle sits at least half a pitch inside its own shape, so
+    bodies that touch never put one inside the other."""
+    for b, body in enumerate(bodies):
+        for a in range(b):
+            if body["carve"]:
+                continue
+            for inner, outer in ((b, a), (a, b)):
+                inside = inside_shape(parts[inner]["x"], bodies[outer]["shape"])
+                if inside.any():
+                    x = parts[inner]["x"][np.argmax(inside)]
+                    raise DeckError([DeckIssue(f"bodies.{b}.shape", f"overlaps bodies.{a}: a particle of "
+                                                                    f"bodies.{inner} lies inside the shape of "
+                                                                    f"bodies.{outer} (at {x.tolist()})")])
+
+
 def build_particles(deck: dict, materials: MaterialTable) -> Particles:
     dim = deck["case"]["dimension"]
     h_factor = deck["scheme"]["smoothing_factor"]
     parts = []
     for b, body in enumerate(deck["bodies"]):
-        pts = lattice_points(body["shape"], body["spacing"], dim)
+        pts, volume = layout(body["shape"], body["spacing"], dim, body["lattice"])
         n = len(pts)
         if n == 0:
             raise DeckError([DeckIssue(f"bodies.{b}.spacing", f"no lattice cell centre falls inside the shape, "
@@ -222,11 +189,12 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
                     part[key] = part[key][keep]
         parts.append(dict(
             x=pts, v=np.tile(np.array(body["velocity"], dtype=float), (n, 1)), rho=rho, e=e,
-            h=np.full(n, h_factor * body["spacing"]), m=rho * body["spacing"] ** dim,
+            h=np.full(n, h_factor * body["spacing"]), m=rho * volume,
             mat=np.full(n, k, dtype=np.int32), body=np.full(n, b, dtype=np.int32)))
     cat = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     _refuse_overlaps(cat["x"], cat["body"], np.concatenate(
         [np.full(len(p["rho"]), body["spacing"]) for p, body in zip(parts, deck["bodies"])]))
+    _refuse_shape_overlaps(parts, deck["bodies"])
     n = len(cat["rho"])
     return Particles(x=np.ascontiguousarray(cat["x"], dtype=float), v=np.ascontiguousarray(cat["v"]),
                      rho=cat["rho"], e=cat["e"], h=cat["h"], m=cat["m"], p=np.zeros(n), c=np.zeros(n),

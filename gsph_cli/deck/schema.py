@@ -18,6 +18,7 @@ from gsph_cli.deck.spec import (
     open_interval,
 )
 from gsph_cli.physics.kernels import KERNEL_CODES
+from gsph_cli.lattice import LATTICES
 
 
 def folder(v):
@@ -171,15 +172,15 @@ def _zero_velocity(root, path):
 
 
 BODY = Section(
-    "A body: a region filled with particles on a square lattice, and its initial state.",
+    "A body: a region filled with particles (see `lattice`), and its initial state.",
     {
         "name": Value("str", "Body name (stored with each particle as its body id).",
                       default=Derived("body<index>", lambda root, path: f"body{path[1]}"), check=identifier),
         "material": Value("str", "Name of a material of [materials]."),
-        "shape": Variant("Region the particles fill, chosen by `kind`; particles sit at the centres of the "
-                         "lattice cells that fall inside it.", {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER}),
-        "spacing": Value("float", "Lattice spacing dx; particle mass = density * dx^dimension.", unit="m",
-                         check=greater(0.0)),
+        "shape": Variant("Region the particles fill, chosen by `kind`.",
+                         {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER}),
+        "spacing": Value("float", "Lattice spacing dx: the particles' pitch (see `lattice`); every particle of the "
+                         "body starts with h = smoothing_factor * dx.", unit="m", check=greater(0.0)),
         "density": Value("float", "Initial density.", unit="kg/m^3", check=greater(0.0),
                          default=Derived("the material's density",
                                          lambda root, path: root["materials"].get(
@@ -188,6 +189,13 @@ BODY = Section(
                           default=None),
         "internal_energy": Value("float", "Initial specific internal energy (give this or pressure).",
                                  unit="J/kg", default=None, check=at_least(0.0)),
+        "lattice": Value("str", "Particle layout: \"fitted\" fits the lattice to the shape (a box's cells flush "
+                         "with every face, rings in discs and cylinders, shells in spheres) so that the masses add up "
+                         "to density * the shape's exact volume, each particle's volume close to spacing^dimension; "
+                         "\"cubic\" takes the cells of a square lattice of pitch spacing whose centres fall inside "
+                         "the shape (a staircase: the 3D copper Taylor bar at 0.4 mm is 3.5% too heavy), each of "
+                         "mass density * spacing^dimension.",
+                         default="cubic", choices=LATTICES),
         "carve": Value("bool", "Remove the particles of earlier bodies that lie inside this body's shape "
                        "(an inclusion, a hot spot); otherwise overlapping bodies are refused.", default=False),
         "velocity": Value("vector", "Initial velocity.", unit="m/s",
