@@ -242,8 +242,8 @@ def test_bad_override_index_is_refused(small_deck):
 
 @pytest.mark.parametrize("text, expected", [
     (SOLID.replace('shape = { kind = "box", min = [0.0, 0.0], max = [1e-3, 1e-3] }',
-                   'shape = { kind = "sphere", centre = [0.0, 0.0], radius = 0.7e-4 }'),
-     "bodies.0.spacing: no lattice cell centre falls inside the shape"),
+                   'shape = { kind = "sphere", centre = [0.0, 0.0], radius = 0.7e-4 }\nlattice = "cubic"'),
+     "bodies.0.spacing: no lattice cell centre falls inside the shape"),  # a fitted disc always holds 4
     (SOLID + SOLID[SOLID.index("[[bodies]]"):], "bodies.1.shape: overlaps bodies.0"),
 ])
 def test_bodies_that_cannot_be_built_are_refused(text, expected, tmp_path, capsys):

@@ -167,6 +167,10 @@ CYLINDER = Section(
 )
 
 
+def _default_lattice(root, path):
+    return "cubic" if root["bodies"][path[1]]["carve"] else "fitted"
+
+
 def _zero_velocity(root, path):
     return [0.0] * root["case"]["dimension"]
 
@@ -189,13 +193,17 @@ BODY = Section(
                           default=None),
         "internal_energy": Value("float", "Initial specific internal energy (give this or pressure).",
                                  unit="J/kg", default=None, check=at_least(0.0)),
-        "lattice": Value("str", "Particle layout: \"fitted\" fits the lattice to the shape (a box's cells flush "
-                         "with every face, rings in discs and cylinders, shells in spheres) so that the masses add up "
-                         "to density * the shape's exact volume, each particle's volume close to spacing^dimension; "
-                         "\"cubic\" takes the cells of a square lattice of pitch spacing whose centres fall inside "
-                         "the shape (a staircase: the 3D copper Taylor bar at 0.4 mm is 3.5% too heavy), each of "
-                         "mass density * spacing^dimension.",
-                         default="cubic", choices=LATTICES),
+        "lattice": Value("str", "Particle layout. \"fitted\": a lattice fitted to the shape (a box's cells "
+                         "flush with every face, the cubic layout when the spacing divides every extent; rings in "
+                         "discs and cylinder layers; shells in spheres) whose masses add up to density * the "
+                         "shape's exact volume, each particle's volume within 0.69-1.25 of its cell, about "
+                         "spacing^dimension. \"cubic\": the cells of a square lattice of pitch spacing whose "
+                         "centres fall inside the shape, each of mass density * spacing^dimension; a staircase, too "
+                         "heavy or light (the 3D copper Taylor bar +3.45% at 0.4 mm), as gsph laid out every body "
+                         "before the fitted lattice. The default is fitted (the mass, momentum and energy of the "
+                         "body are right), but cubic for a carving body: it fills a hole cut from the earlier "
+                         "bodies' lattice cells, which its own cells fill exactly.",
+                         default=Derived("\"fitted\"; \"cubic\" if carve", _default_lattice), choices=LATTICES),
         "carve": Value("bool", "Remove the particles of earlier bodies that lie inside this body's shape "
                        "(an inclusion, a hot spot); otherwise overlapping bodies are refused.", default=False),
         "velocity": Value("vector", "Initial velocity.", unit="m/s",
