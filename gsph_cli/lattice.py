@@ -26,8 +26,16 @@ fitted
       equatorial ring of 4, whose volumes are then 1.05 (R/K)^3 rather than 0.52 with two zones);
       zone i is a ring of latitude of n particles (the multiple of 4 nearest 2 M_k sin(polar
       angle), at least 4: the spacing along the ring about the spacing between rings), each
-      standing for the zone's exact volume / n. Mirror symmetric about x = 0, y = 0 and z = 0;
+      standing for the zone's exact volume / n. Mirror symmetric about x = 0 and y = 0 with no
+      particle on them, as the rings above; symmetric about z = 0 too, but the equatorial ring of
+      a shell with an odd zone count lies on that plane;
     - 1D sphere: the segment [centre - R, centre + R], as a box.
+
+    Every particle keeps h = smoothing_factor * dx, not smoothing_factor * its own volume^(1/d):
+    in the interior of the copper bar at 0.4 mm the nominal h gives sum_j V_j W_ij in
+    0.998-1.078 and |sum_j V_j grad W_ij| dx <= 0.097 (0 on the cubic lattice), the own h
+    0.984-1.138 and 0.22; a copper disc at 1 GPa then moves its interior at 0.052 p / (rho c)
+    after 10 steps with the nominal h, 0.104 with the own (cubic: 0.040).
 """
 
 import math

@@ -160,6 +160,8 @@ def test_the_rings_mirror_onto_a_quarter_model(shape, dimension, spacing):
     with_volume = np.column_stack([x, v / spacing**dimension * shape["radius"]])
     images = np.column_stack([_mirror_images(x), np.tile(v[quarter], 4) / spacing**dimension * shape["radius"]])
     assert _same_sets(images, with_volume, tol)
+    if dimension == 3 and shape["kind"] == "sphere":
+        assert _same_sets(x * np.array([1.0, 1.0, -1.0]), x, tol)  # and about z = 0
 
 
 def test_the_cylinder_frame_for_an_axis_along_z_is_x_and_y():
