@@ -221,6 +221,8 @@ BAD_RZ = [
     ("bodies.0.shape={kind=\"sphere\", centre=[0.001, 0.0], radius=0.002}", "bodies.0.shape.centre: rz: the disc reaches r < 0"),
     ("walls.0.normal=[-1.0, 1.0]", "walls.0.normal: rz: a wall must be normal to z or to r"),
     ("periodic.0.axis=0", "periodic.0.axis: rz: r cannot be periodic"),
+    ("bodies.0.shape={kind=\"sphere\", centre=[0.0, 0.001], radius=0.002}",
+     None),  # a ball centred on the axis is fine (cubic by default)
 ]
 
 
@@ -228,6 +230,9 @@ BAD_RZ = [
 def test_bad_rz_decks_are_refused_by_key(tmp_path, capsys, override, expected):
     path = tmp_path / "rz.toml"
     path.write_text(IRON_TUBE)
+    if expected is None:
+        assert main(["check", "--set", override, str(path)]) == 0
+        return
     assert main(["check", "--set", override, str(path)]) == 2
     err = capsys.readouterr().err
     assert expected in " ".join(err.split()) and "Traceback" not in err
@@ -237,3 +242,11 @@ def test_rz_masses_are_per_radian(tmp_path):
     """m = rho r dx^2 for each lattice cell: their sum is rho R^2 L / 2 exactly."""
     p = _case(tmp_path, IRON_TUBE).initial_particles()
     assert np.sum(p.m) == pytest.approx(7850.0 * 0.01**2 * 0.002 / 2.0, rel=1e-12)
+
+
+def test_rz_fitted_lattice_is_for_boxes_only(tmp_path, capsys):
+    path = tmp_path / "rz.toml"
+    path.write_text(IRON_TUBE)
+    ball = 'bodies.0.shape={kind="sphere", centre=[0.0, 0.001], radius=0.002}'
+    assert main(["check", "--set", ball, "--set", "bodies.0.lattice=fitted", str(path)]) == 2
+    assert "bodies.0.lattice: rz: a fitted lattice is for boxes only" in " ".join(capsys.readouterr().err.split())

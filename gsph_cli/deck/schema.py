@@ -18,6 +18,7 @@ from gsph_cli.deck.spec import (
     open_interval,
 )
 from gsph_cli.physics.kernels import KERNEL_CODES
+from gsph_cli.lattice import LATTICES
 
 
 def folder(v):
@@ -202,20 +203,28 @@ RIGID_ROTATION = Section(
 )
 
 
+def _default_lattice(root, path):
+    """Fitted, but cubic for a carving body (it fills a hole cut from cubic cells) and for a
+    round shape in rz (its rings' masses per radian are not exact)."""
+    body = root["bodies"][path[1]]
+    rz_round = root["case"]["geometry"] == "rz" and body["shape"]["kind"] != "box"
+    return "cubic" if body["carve"] or rz_round else "fitted"
+
+
 def _zero_velocity(root, path):
     return [0.0] * root["case"]["dimension"]
 
 
 BODY = Section(
-    "A body: a region filled with particles on a square lattice, and its initial state.",
+    "A body: a region filled with particles (see `lattice`), and its initial state.",
     {
         "name": Value("str", "Body name (stored with each particle as its body id).",
                       default=Derived("body<index>", lambda root, path: f"body{path[1]}"), check=identifier),
         "material": Value("str", "Name of a material of [materials]."),
-        "shape": Variant("Region the particles fill, chosen by `kind`; particles sit at the centres of the "
-                         "lattice cells that fall inside it.", {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER}),
-        "spacing": Value("float", "Lattice spacing dx; particle mass = density * dx^dimension.", unit="m",
-                         check=greater(0.0)),
+        "shape": Variant("Region the particles fill, chosen by `kind`.",
+                         {"box": BOX, "sphere": SPHERE, "cylinder": CYLINDER}),
+        "spacing": Value("float", "Lattice spacing dx: the particles' pitch (see `lattice`); every particle of the "
+                         "body starts with h = smoothing_factor * dx.", unit="m", check=greater(0.0)),
         "density": Value("float", "Initial density.", unit="kg/m^3", check=greater(0.0),
                          default=Derived("the material's density",
                                          lambda root, path: root["materials"].get(
@@ -224,6 +233,17 @@ BODY = Section(
                           default=None),
         "internal_energy": Value("float", "Initial specific internal energy (give this or pressure).",
                                  unit="J/kg", default=None, check=at_least(0.0)),
+        "lattice": Value("str", "Particle layout. \"fitted\": a lattice fitted to the shape (a box's cells "
+                         "flush with every face, the cubic layout when the spacing divides every extent; rings in "
+                         "discs and cylinder layers; shells in spheres) whose masses add up to density * the "
+                         "shape's exact volume, each particle's volume within 0.69-1.25 of its cell, about "
+                         "spacing^dimension. \"cubic\": the cells of a square lattice of pitch spacing whose "
+                         "centres fall inside the shape, each of mass density * spacing^dimension; a staircase, too "
+                         "heavy or light (the 3D copper Taylor bar +3.45% at 0.4 mm), as gsph laid out every body "
+                         "before the fitted lattice. The default is fitted (the mass, momentum and energy of the "
+                         "body are right), but cubic for a carving body: it fills a hole cut from the earlier "
+                         "bodies' lattice cells, which its own cells fill exactly.",
+                         default=Derived("\"fitted\"; \"cubic\" if carve", _default_lattice), choices=LATTICES),
         "carve": Value("bool", "Remove the particles of earlier bodies that lie inside this body's shape "
                        "(an inclusion, a hot spot); otherwise overlapping bodies are refused.", default=False),
         "velocity": Value("vector", "Initial velocity.", unit="m/s",

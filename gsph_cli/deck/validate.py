@@ -349,6 +349,9 @@ def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
         shape = body["shape"]
         if shape["kind"] == "box" and len(shape["min"]) == 2 and shape["min"][0] < 0.0:
             r.fail(("bodies", b, "shape", "min"), f"rz: a body lies at r < 0 (r = min[0]), got {show(shape['min'])}")
+        if shape["kind"] != "box" and body.get("lattice") == "fitted":
+            r.fail(("bodies", b, "lattice"), "rz: a fitted lattice is for boxes only (its rings' masses per radian "
+                                             "would not be exact), got \"fitted\"")
         if shape["kind"] == "sphere" and len(shape["centre"]) == 2 and shape["centre"][0] != 0.0 \
                 and shape["centre"][0] < shape["radius"]:
             r.fail(("bodies", b, "shape", "centre"), f"rz: the disc reaches r < 0 (a ball is centred on the axis, "
