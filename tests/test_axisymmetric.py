@@ -250,3 +250,28 @@ def test_rz_fitted_lattice_is_for_boxes_only(tmp_path, capsys):
     ball = 'bodies.0.shape={kind="sphere", centre=[0.0, 0.001], radius=0.002}'
     assert main(["check", "--set", ball, "--set", "bodies.0.lattice=fitted", str(path)]) == 2
     assert "bodies.0.lattice: rz: a fitted lattice is for boxes only" in " ".join(capsys.readouterr().err.split())
+
+
+def test_revolve_turns_vectors_and_tensors_with_the_body():
+    """The 3D copies of an (r, z) particle: on its circle, v_r radial, mass summing to the
+    ring's, and a tensor turned by the rotation about z (tau_rr lands on xx at angle 0 ...)."""
+    from gsph_cli.analysis.revolve import revolve
+    pos = np.array([[2.0, 1.0, 0.0]])
+    tau = np.zeros((1, 3, 3))
+    tau[0, 0, 0], tau[0, 2, 2], tau[0, 0, 1] = 3.0, -1.0, 0.5  # rr, theta-theta, rz
+    tau[0, 1, 0] = 0.5
+    tau[0, 1, 1] = -2.0
+    fields = {"velocity": np.array([[1.0, -2.0, 0.0]]), "mass": np.array([5.0]), "stress_deviator": tau,
+              "density": np.array([7.0])}
+    points, out = revolve(pos, fields, spacing=0.5)
+    n = len(points)
+    assert n == round(2 * np.pi * 2.0 / 0.5)
+    assert np.allclose(np.hypot(points[:, 0], points[:, 1]), 2.0) and np.allclose(points[:, 2], 1.0)
+    radial = points[:, :2] / 2.0
+    assert np.allclose(out["velocity"][:, :2], radial) and np.allclose(out["velocity"][:, 2], -2.0)
+    assert np.sum(out["mass"]) == pytest.approx(2 * np.pi * 5.0)
+    t = out["stress_deviator"]
+    # tau . e_r = tau_rr e_r + tau_rz e_z at every copy; trace kept
+    tr = np.einsum("nij,nj->ni", t, np.column_stack([radial, np.zeros(n)]))
+    assert np.allclose(tr, 3.0 * np.column_stack([radial, np.zeros(n)]) + 0.5 * np.array([0, 0, 1.0]))
+    assert np.allclose(np.einsum("nii->n", t), 0.0) and np.allclose(out["density"], 7.0)
