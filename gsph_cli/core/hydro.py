@@ -160,8 +160,9 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 @njit(cache=True, inline="always")
 def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v,
-               half_step, rho_h, p_h, v_h):
-    """(P*, u*) of pair (i, j) at entry k of i's list: right state i, left state j, along n_ij.
+               half_step, rho_h, p_h, v_h, rz):
+    """(P*, u*, P mean) of pair (i, j) at entry k of i's list: right state i, left state j, along
+    n_ij; P mean (physics.axisymmetric.acoustic_mean_pressure) only in rz, else 0.
     With half_step, the states start from the values predicted to t + dt/2 (rho_h, p_h, v_h);
     a pair whose states are not admissible takes the particle values at t."""
     d = v.shape[1]
@@ -186,7 +187,8 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
     ka, kb = mat[i], mat[j]
     p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
                                    mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-    return p_star, u_star, acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r)
+    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
+    return p_star, u_star, p_mean
 
 
 @njit(cache=True, parallel=True)
@@ -204,7 +206,8 @@ def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo,
                 if j < i:
                     continue
                 p_star, u_star, p_mean = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt,
-                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
+                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h,
+                                                    rz)
                 star[k, 0] = p_star
                 star[k, 1] = u_star
                 if rz:
