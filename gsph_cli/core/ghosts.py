@@ -2,16 +2,22 @@
 
 Every step, ghosts are appended after the real particles in layers: first one
 layer per periodic axis (images shifted by the period of particles within reach
-of either end), then one layer of wall mirrors (of real particles and periodic
-images within reach of a wall plane). A wall ghost has the same scalars, its
-normal velocity reversed, tangential velocity kept, and its stress deviator
-reflected (R tau R, R = I - 2 n n); a periodic image is a plain copy, shifted.
-"Within reach" means closer than kappa * max h, the largest pair support.
+of either end), then one layer per wall, in the deck's order. A wall ghost has
+the same scalars, its normal velocity reversed, tangential velocity kept, and its
+stress deviator reflected (R tau R, R = I - 2 n n); a periodic image is a plain
+copy, shifted. "Within reach" means closer than kappa * max h, the largest pair
+support.
+
+The sources of wall w's layer are the real particles, the periodic images, and
+the ghosts of earlier wall layers whose wall is perpendicular to w. Where two or
+three perpendicular walls meet, this mirrors the mirrors: the corner (and
+triple-corner) images a body needs there, so that perpendicular walls act as
+symmetry planes and a half or quarter model sees the rest of the full one.
 
 The stage loops only update the real rows; `refresh` rewrites the ghost rows
 from their sources after each update, layer by layer (a layer's sources may be
-ghosts of an earlier layer). None of this exists when the deck declares no
-boundary.
+ghosts of an earlier layer, refreshed first). None of this exists when the deck
+declares no boundary.
 """
 
 from dataclasses import dataclass
@@ -34,17 +40,21 @@ def _wall_distance(x, i, wall_point, wall_normal, w):
 
 
 @njit(cache=True)
-def find_wall_sources(x, n, wall_point, wall_normal, reach, src, wall):
-    """(source, wall) of every wall ghost: rows 0..n-1 on the inner side of a wall, within
-    `reach` of it; written while they fit in src and wall. Returns how many there are."""
+def find_wall_sources(x, n_plain, m, ghost_wall, mirrors, w, wall_point, wall_normal, reach, src, wall):
+    """(source, wall) of every ghost of wall w: rows 0..m-1 on the inner side of w, within
+    `reach` of it. Rows 0..n_plain-1 (real particles, periodic images) always qualify; a row
+    n_plain + g is a ghost of wall ghost_wall[g], and qualifies only if mirrors[ghost_wall[g]]
+    (that wall is perpendicular to w). Written while they fit in src and wall; returns how
+    many there are."""
     k = 0
-    for w in range(wall_point.shape[0]):
-        for i in range(n):
-            if 0.0 <= _wall_distance(x, i, wall_point, wall_normal, w) < reach:
-                if k < src.shape[0]:
-                    src[k] = i
-                    wall[k] = w
-                k += 1
+    for i in range(m):
+        if i >= n_plain and not mirrors[ghost_wall[i - n_plain]]:
+            continue
+        if 0.0 <= _wall_distance(x, i, wall_point, wall_normal, w) < reach:
+            if k < src.shape[0]:
+                src[k] = i
+                wall[k] = w
+            k += 1
     return k
 
 
@@ -174,6 +184,9 @@ class _Layer:
     shift: np.ndarray | None = None  # ... and the shift of each ghost
 
 
+PERPENDICULAR = 1e-6  # |n_w . n_v| below this: walls w and v are perpendicular
+
+
 def _room(a: np.ndarray, k: int) -> np.ndarray:
     return a if a.shape[0] >= k else np.empty(int(1.25 * k) + 16, dtype=a.dtype)
 
@@ -189,13 +202,25 @@ class Boundaries:
         periodic: Periodic axes."""
         self.walls = walls
         self.periodic = tuple(periodic)
+        n_walls = 0 if walls is None else len(walls[1])
         if walls is not None:
-            self.normal3 = np.zeros((len(walls[1]), 3))
+            self.normal3 = np.zeros((n_walls, 3))
             self.normal3[:, :dimension] = walls[1]
+            # _mirrors[w, v]: wall w's layer mirrors the ghosts of wall v (an earlier wall). Only
+            # for perpendicular walls: their reflections commute and square to the identity, so
+            # one pass through the walls makes every image of images, each once (two walls: 3
+            # images of the corner, three: 7), and they tile space around the corner without
+            # overlapping the bodies. Two parallel walls (a channel) generate an endless row of
+            # images of images; walls at other angles generate images that either fall on the
+            # bodies' side or need more than one pass; such walls mirror only the real rows
+            # and periodic images, as a single wall does.
+            cosines = np.abs(walls[1] @ walls[1].T)
+            self._mirrors = (cosines < PERPENDICULAR) & (np.arange(n_walls)[None, :] < np.arange(n_walls)[:, None])
+        self._ghost_wall = np.empty(0, dtype=np.int64)  # the wall of each wall ghost, in row order
         self.layers: list[_Layer] = []
-        n_layers = len(self.periodic) + (walls is not None)
+        n_layers = len(self.periodic) + n_walls
         self._src = [np.empty(0, dtype=np.int64) for _ in range(n_layers)]
-        self._tag = [np.empty(0, dtype=np.int64) if k == len(self.periodic) else np.empty(0)
+        self._tag = [np.empty(0, dtype=np.int64) if k >= len(self.periodic) else np.empty(0)
                      for k in range(n_layers)]
 
     @property
@@ -220,16 +245,25 @@ class Boundaries:
             self.layers.append(layer)
             m += count
         if self.walls is not None:
-            k = len(self.periodic)
-            count = find_wall_sources(x, m, *self.walls, reach, self._src[k], self._tag[k])
-            if count > self._src[k].shape[0]:
-                self._src[k], self._tag[k] = _room(self._src[k], count), _room(self._tag[k], count)
-                find_wall_sources(x, m, *self.walls, reach, self._src[k], self._tag[k])
-            layer = _Layer(m, self._src[k][:count], wall=self._tag[k][:count])
-            x = reserve(m + count)
-            self._refresh_layer(layer, x, "position")
-            self.layers.append(layer)
-            m += count
+            n_plain = m
+            for w in range(len(self.walls[0])):
+                k = len(self.periodic) + w
+                args = (x, n_plain, m, self._ghost_wall, self._mirrors[w], w, *self.walls, reach)
+                count = find_wall_sources(*args, self._src[k], self._tag[k])
+                if count > self._src[k].shape[0]:
+                    self._src[k], self._tag[k] = _room(self._src[k], count), _room(self._tag[k], count)
+                    find_wall_sources(*args, self._src[k], self._tag[k])
+                layer = _Layer(m, self._src[k][:count], wall=self._tag[k][:count])
+                x = reserve(m + count)
+                self._refresh_layer(layer, x, "position")
+                self.layers.append(layer)
+                m += count
+                done = m - n_plain  # wall ghosts so far
+                if done > self._ghost_wall.shape[0]:
+                    grown = _room(self._ghost_wall, done)
+                    grown[:done - count] = self._ghost_wall[:done - count]
+                    self._ghost_wall = grown
+                self._ghost_wall[done - count:done] = w
         return x, m
 
     def refresh(self, field: np.ndarray, kind: str = "scalar") -> None:
