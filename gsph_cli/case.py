@@ -131,6 +131,16 @@ def lattice_points(shape: dict, spacing: float, dimension: int, lattice: str = "
     return layout(shape, spacing, dimension, lattice)[0]
 
 
+def inside_clip(points: np.ndarray, clip: dict) -> np.ndarray:
+    """Which points lie in a body's clip box, min <= x < max (a missing corner: unbounded)."""
+    keep = np.ones(len(points), dtype=bool)
+    if clip.get("min") is not None:
+        keep &= np.all(points >= np.array(clip["min"]), axis=1)
+    if clip.get("max") is not None:
+        keep &= np.all(points < np.array(clip["max"]), axis=1)
+    return keep
+
+
 def particle_masses(rho: np.ndarray, x: np.ndarray, volume: np.ndarray, deck: dict) -> np.ndarray:
     """rho times the particle's volume (gsph_cli/lattice.py); in rz its planar area times r, the
     mass per radian of a lattice cell (exact for a rectangular cell: the integral of r dr over
@@ -217,6 +227,11 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
         if deck["case"]["geometry"] == "rz":  # the meridian half-plane (a ball's disc is centred on the axis)
             keep = pts[:, 0] > 0.0
             pts, volume = pts[keep], volume[keep]
+        if len(pts) and body.get("clip"):
+            keep = inside_clip(pts, body["clip"])
+            pts, volume = pts[keep], volume[keep]
+            if len(pts) == 0:
+                raise DeckError([DeckIssue(f"bodies.{b}.clip", "keeps none of the body's lattice points")])
         n = len(pts)
         if n == 0:
             raise DeckError([DeckIssue(f"bodies.{b}.spacing", f"no lattice cell centre falls inside the shape, "
@@ -231,7 +246,7 @@ def build_particles(deck: dict, materials: MaterialTable) -> Particles:
             e = np.full(n, e0)
         if body["carve"]:  # this body replaces what earlier bodies have inside its shape
             for a, part in enumerate(parts):
-                keep = ~inside_shape(part["x"], body["shape"])
+                keep = ~(inside_shape(part["x"], body["shape"]) & inside_clip(part["x"], body.get("clip") or {}))
                 if part["rho"].size and not keep.any():
                     raise DeckError([DeckIssue(f"bodies.{b}.carve", f"removes every particle of bodies.{a}: "
                                                                     f"leave that body out instead")])

@@ -12,7 +12,7 @@ import pytest
 from gsph_cli.cli import main
 from gsph_cli.deck import DeckError, load_deck, resolve, resolved_deck_text
 from gsph_cli.deck.validate import parse_toml
-from tests.conftest import SMALL_SOD
+from tests.conftest import DECKS, SMALL_SOD
 
 
 def _errors(text, tmp_path, *overrides):
@@ -302,6 +302,11 @@ NEW_KEYS = [
     ("bodies.0.velocity_field={kind=\"swirl\"}", 'bodies.0.velocity_field.kind: must be one of "sine", "rotation"'),
     ("bodies.0.velocity_field={kind=\"rotation\", centre=[0.0], omega=[0.0, 0.0, 1.0]}",
      "bodies.0.velocity_field.kind: a rotation needs case.dimension 2 or 3, got dimension 1"),
+    ("bodies.1.clip={min=[0.0, 1.0]}", "bodies.1.clip.min: must have 1 component"),
+    ("bodies.1.clip={max=[true]}", "bodies.1.clip.max: must be an array of finite numbers"),
+    ("bodies.1.clip={min=[0.3], max=[0.1]}", "bodies.1.clip.max: must exceed clip.min in every component"),
+    ("bodies.1.clip={low=[0.0]}", "bodies.1.clip.low: unknown key"),
+    ("bodies.1.clip={min=[0.7]}", "bodies.1.clip: keeps none of the body's lattice points"),
 ]
 
 
@@ -335,3 +340,23 @@ def test_bad_values_of_every_key(small_deck, override, expected, capsys):
     assert main(["check", "--set", override, str(small_deck)]) == 2
     err = capsys.readouterr().err
     assert expected in " ".join(err.split()) and "Traceback" not in err
+
+
+def test_clip_keeps_a_quarter_whose_mirrors_are_the_rest_of_the_cylinder(tmp_path):
+    """bodies.<i>.clip keeps the lattice points in its box. A cylinder's lattice is centred on
+    its axis (cell centres at +-(k + 1/2) dx), so the quarter x, y > 0 has no point on a cut
+    plane, and its mirrors across x = 0, y = 0 and both are exactly the points it removed."""
+    from gsph_cli.case import build_case
+
+    deck = (DECKS / "taylor_bar_copper_3d.toml").read_text().replace('every = 10e-6', 'every = 0.0')
+    path = tmp_path / "bar.toml"
+    path.write_text(deck)
+    full = build_case(load_deck(path)).initial_particles()
+    quarter = build_case(load_deck(path, ["bodies.0.clip={min=[0.0, 0.0, 0.0]}"])).initial_particles()
+    assert np.all(quarter.x[:, :2] > 0.1e-3) and 4 * quarter.n == full.n
+    mirrors = np.concatenate([quarter.x * s for s in ([1, 1, 1], [-1, 1, 1], [1, -1, 1], [-1, -1, 1])])
+    key = lambda a: a[np.lexsort(np.round(a / 1e-9).T[::-1])]
+    np.testing.assert_array_equal(key(mirrors), key(full.x))
+    assert np.all(quarter.m == full.m[0]) and np.array_equal(quarter.v, full.v[:quarter.n])
+    half = build_case(load_deck(path, ["bodies.0.clip={max=[1.0, 0.0, 1.0]}"])).initial_particles()
+    assert 2 * half.n == full.n and np.all(half.x[:, 1] < 0.0)

@@ -250,6 +250,14 @@ BODY = Section(
                           default=Derived("zero vector", _zero_velocity)),
         "velocity_field": Variant("A velocity that varies in space, added to `velocity`, chosen by `kind`.",
                                   {"sine": SINE_MODE, "rotation": RIGID_ROTATION}, required=False),
+        "clip": Section("Keep only the lattice points in the box min <= x < max (a half or quarter model "
+                        "whose cut faces lie on symmetry walls); no clip without it.", {
+                            "min": Value("vector", "Keep only the lattice points with every component >= min (cut "
+                                         "a half or quarter model for symmetry walls); unbounded below without it.",
+                                         unit="m", default=None),
+                            "max": Value("vector", "Keep only the lattice points with every component < max; "
+                                         "unbounded above without it.", unit="m", default=None),
+                        }, required=False),
     },
 )
 

@@ -420,6 +420,15 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
             elif any(hi - lo < body["spacing"] for lo, hi in zip(shape["min"], shape["max"])):
                 r.fail(path + ("spacing",), f"is larger than the box, which would hold no particle, "
                                             f"got {show(body['spacing'])}")
+        clip = body.get("clip", {})
+        for key in ("min", "max"):
+            if clip.get(key) is not None and len(clip[key]) != dim:
+                r.fail(path + ("clip", key), f"must have {dim} component{'s' if dim > 1 else ''} "
+                                             f"(case.dimension = {dim}), got {show(clip[key])}")
+        if (clip.get("min") is not None and clip.get("max") is not None and len(clip["min"]) == len(clip["max"])
+                and any(lo >= hi for lo, hi in zip(clip["min"], clip["max"]))):
+            r.fail(path + ("clip", "max"), f"must exceed clip.min in every component, "
+                                           f"got {show(clip['max'])} vs {show(clip['min'])}")
         if shape["kind"] == "cylinder":
             if dim != 3:
                 r.fail(path + ("shape", "kind"), f"a cylinder needs case.dimension = 3 (use a box in 2D), "
