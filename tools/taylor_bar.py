@@ -10,7 +10,11 @@ a PNG if matplotlib is installed.
     python tools/taylor_bar.py out/taylor_bar_gsph [--png taylor.png]
 
 The wall is taken as the plane through the origin normal to the bar axis: y in 2D,
-z in 3D (as in decks/taylor_bar_*.toml).
+z in 3D (as in decks/taylor_bar_*.toml). A half or quarter model (walls through the axis,
+decks/taylor_bar_copper_3d_quarter.toml) gives the same length and face as the whole bar:
+both are measured along the axis and radially from it, which the symmetry planes keep; its
+particle count and cost are those of the part, and the picture mirrors the part to the
+whole section.
 """
 
 import argparse
@@ -54,9 +58,24 @@ def observables(out_dir: Path) -> dict:
         "face_kind": "width" if dim == 2 else "radius",
         "peaks": peaks,
         "summary": summary,
+        "symmetry": symmetry_planes(deck),
         "positions": x,
         "pressure": last["fields"]["pressure"],
     }
+
+
+def symmetry_planes(deck: dict) -> list[int]:
+    """The axes a across which the model is mirrored: walls x_a = 0 (through the bar axis,
+    normal to it), which make it a half (one plane) or a quarter (two) of the bar."""
+    dim = deck["case"]["dimension"]
+    planes = []
+    for wall in deck.get("walls", []):
+        normal, point = np.array(wall["normal"], dtype=float), np.array(wall["point"], dtype=float)
+        normal /= np.linalg.norm(normal)
+        a = int(np.argmax(np.abs(normal)))
+        if a != dim - 1 and abs(abs(normal[a]) - 1.0) < 1e-12 and abs(point[a]) < 1e-12:
+            planes.append(a)
+    return sorted(set(planes))
 
 
 def render(obs: dict, png: Path) -> bool:
@@ -68,6 +87,8 @@ def render(obs: dict, png: Path) -> bool:
         print("matplotlib is not installed: no picture (pip install matplotlib)")
         return False
     x, p = obs["positions"], obs["pressure"]
+    for a in obs["symmetry"]:  # the whole section from its part: the mirror images too
+        x, p = np.concatenate([x, x * np.where(np.arange(x.shape[1]) == a, -1.0, 1.0)]), np.concatenate([p, p])
     fig, ax = plt.subplots(figsize=(5, 8))
     if obs["dimension"] == 2:
         sc = ax.scatter(x[:, 0] * 1e3, x[:, 1] * 1e3, c=p / 1e9, s=4, cmap="viridis")
@@ -93,6 +114,11 @@ def main() -> None:
     obs = observables(args.out_dir)
     s = obs["summary"]
     print(f"run: {args.out_dir}  (t = {obs['time'] * 1e6:.4g} us)")
+    if obs["symmetry"]:
+        part = {1: "half", 2: "quarter"}.get(len(obs["symmetry"]), "part")
+        planes = ", ".join("xyz"[a] + " = 0" for a in obs["symmetry"])
+        print(f"  {part} model (symmetry walls {planes}): length and face are the whole bar's; "
+              f"particles and cost the {part}'s")
     lift = f"; it has bounced {obs['lift_off'] * 1e3:.3f} mm off the wall" if obs["lift_off"] > 0 else ""
     print(f"  bar length       {obs['length'] * 1e3:8.3f} mm   (initially {obs['length0'] * 1e3:.3f} mm{lift})")
     print(f"  impact face {obs['face_kind']:6s} {obs['face'] * 1e3:8.3f} mm   (initially {obs['face0'] * 1e3:.3f} mm)")
