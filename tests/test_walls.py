@@ -1,14 +1,17 @@
 """Rigid walls (mirrored ghosts): rest stays rest, and a flow stopped by a wall reaches the
-exact reflected-shock state."""
+exact reflected-shock state; perpendicular walls are symmetry planes with corner images, so a
+half or quarter model follows the full one."""
 
 import numpy as np
 import pytest
 
 from gsph_cli.analysis.exact_riemann import star_state
 from gsph_cli.case import build_case
-from gsph_cli.deck import resolve
+from gsph_cli.core.ghosts import Boundaries
+from gsph_cli.deck import load_deck, resolve
 from gsph_cli.deck.validate import parse_toml
 from gsph_cli.runner.simulation import Simulation, Totals
+from tests.conftest import DECKS
 
 
 def gas_on_wall(u, t_end, order=2, dim=1):
@@ -192,8 +195,6 @@ def _expected_images(x, walls, reach):
 
 
 def _lay_out(walls, x, reach, periodic=()):
-    from gsph_cli.core.ghosts import Boundaries
-
     points = np.array([p for p, _ in walls], dtype=float)
     normals = np.array([n for _, n in walls], dtype=float)
     b = Boundaries(x.shape[1], (points, normals), periodic)
@@ -402,3 +403,28 @@ velocity = [-150.0, -100.0, 200.0]
     assert abs(end.energy - start.energy) < 1e-12 * start.energy
     assert abs(end.momentum[2] - start.momentum[2]) < 1e-13 * start.momentum_scale
     assert np.all(end.momentum[:2] > 0.8 * start.momentum[:2])  # the walls pushed back (momenta < 0)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_quarter_copper_bar_deck_follows_the_full_bar(order):
+    """decks/taylor_bar_copper_3d_quarter.toml against decks/taylor_bar_copper_3d.toml, coarse
+    and through the impact's first two microseconds: three perpendicular walls (the target
+    and the two symmetry planes) meet at the impact point, so the triple-corner images are
+    exercised with strength; the quarter's particles follow their full-model twins to
+    round-off."""
+    sets = ["bodies.*.spacing=0.8e-3", "case.t_end=2e-6", f"scheme.reconstruction={order}"]
+    runs = []
+    for name in ("taylor_bar_copper_3d.toml", "taylor_bar_copper_3d_quarter.toml"):
+        sim = Simulation(build_case(load_deck(DECKS / name, sets)), None)
+        x0 = sim.particles.x[np.argsort(sim.particles.pid)].copy()
+        result = sim.run()
+        runs.append((sim.particles, x0, result.steps))
+    (full, x0_full, steps_full), (quarter, x0_quarter, steps_quarter) = runs
+    assert steps_full == steps_quarter >= 20 and 4 * quarter.n == full.n
+    inside = np.all(x0_full[:, :2] > 0.0, axis=1)
+    a = np.argsort(full.pid)[inside][np.lexsort(np.round(x0_full[inside] / 1e-9).T[::-1])]
+    b = np.argsort(quarter.pid)[np.lexsort(np.round(x0_quarter / 1e-9).T[::-1])]
+    np.testing.assert_allclose(quarter.x[b], full.x[a], rtol=0, atol=1e-12 * 32.4e-3)
+    np.testing.assert_allclose(quarter.v[b], full.v[a], rtol=0, atol=1e-9 * 227.0)
+    np.testing.assert_allclose(quarter.tau[b], full.tau[a], rtol=0, atol=1e-9 * 400e6)
+    assert full.eps_p.max() > 0.0
