@@ -342,21 +342,27 @@ def test_bad_values_of_every_key(small_deck, override, expected, capsys):
     assert expected in " ".join(err.split()) and "Traceback" not in err
 
 
-def test_clip_keeps_a_quarter_whose_mirrors_are_the_rest_of_the_cylinder(tmp_path):
-    """bodies.<i>.clip keeps the lattice points in its box. A cylinder's lattice is centred on
-    its axis (cell centres at +-(k + 1/2) dx), so the quarter x, y > 0 has no point on a cut
-    plane, and its mirrors across x = 0, y = 0 and both are exactly the points it removed."""
+@pytest.mark.parametrize("lattice", ["cubic", "fitted"])
+def test_clip_keeps_a_quarter_whose_mirrors_are_the_rest_of_the_cylinder(tmp_path, lattice):
+    """bodies.<i>.clip keeps the lattice points in its box. Both lattices of a cylinder are
+    mirror symmetric about the planes x = 0 and y = 0 through its axis with no particle on
+    them (cubic: cell centres at +-(k + 1/2) dx; fitted: rings of a multiple of 4 particles
+    at half-step angles), so the quarter x, y > 0 mirrored across x = 0, y = 0 and both is the
+    full body: positions (bitwise on the cubic lattice, to round-off on the fitted one, whose
+    angles go through cos and sin), masses and velocities."""
     from gsph_cli.case import build_case
 
     deck = (DECKS / "taylor_bar_copper_3d.toml").read_text().replace('every = 10e-6', 'every = 0.0')
     path = tmp_path / "bar.toml"
     path.write_text(deck)
-    full = build_case(load_deck(path)).initial_particles()
-    quarter = build_case(load_deck(path, ["bodies.0.clip={min=[0.0, 0.0, 0.0]}"])).initial_particles()
+    sets = [f"bodies.0.lattice={lattice}"]
+    full = build_case(load_deck(path, sets)).initial_particles()
+    quarter = build_case(load_deck(path, sets + ["bodies.0.clip={min=[0.0, 0.0, 0.0]}"])).initial_particles()
     assert np.all(quarter.x[:, :2] > 0.1e-3) and 4 * quarter.n == full.n
     mirrors = np.concatenate([quarter.x * s for s in ([1, 1, 1], [-1, 1, 1], [1, -1, 1], [-1, -1, 1])])
-    key = lambda a: a[np.lexsort(np.round(a / 1e-9).T[::-1])]
-    np.testing.assert_array_equal(key(mirrors), key(full.x))
-    assert np.all(quarter.m == full.m[0]) and np.array_equal(quarter.v, full.v[:quarter.n])
-    half = build_case(load_deck(path, ["bodies.0.clip={max=[1.0, 0.0, 1.0]}"])).initial_particles()
+    a, b = np.lexsort(np.round(mirrors / 1e-9).T[::-1]), np.lexsort(np.round(full.x / 1e-9).T[::-1])
+    np.testing.assert_allclose(mirrors[a], full.x[b], rtol=0, atol=0 if lattice == "cubic" else 1e-15)
+    np.testing.assert_array_equal(np.tile(quarter.m, 4)[a], full.m[b])
+    assert np.array_equal(quarter.v, full.v[:quarter.n])
+    half = build_case(load_deck(path, sets + ["bodies.0.clip={max=[1.0, 0.0, 1.0]}"])).initial_particles()
     assert 2 * half.n == full.n and np.all(half.x[:, 1] < 0.0)
