@@ -25,8 +25,12 @@ from gsph_cli.output.atomic import write_text_atomic
 from gsph_cli.output.hdf5 import write_hdf5
 
 # A step that would leave less than this fraction of dt before an output time or
-# t_end is stretched to land on it, so no sliver steps are taken.
+# t_end is stretched to land on it; one that would leave less than a whole dt is
+# shortened to half the remainder, so no sliver steps are taken.
 _LANDING_SLACK = 1e-6
+# An output time within this fraction of t_end is t_end: k * every rounds to just
+# below t_end (20 * 2e-6 = 3.9999999999999996e-05), which would give two final frames.
+_END_TOLERANCE = 1e-9
 
 EXIT_UNSTABLE = 3
 EXIT_SIGNAL = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -118,11 +122,25 @@ def particles_from_snapshot(snap: dict, dimension: int) -> Particles:
         eps_p=f["plastic_strain"].copy() if "plastic_strain" in f else np.zeros(n))
 
 
-def next_output_time(t: float, every: float) -> float:
-    """The first multiple of `every` after t (inf when time cadence is off)."""
+def next_output_time(t: float, every: float, t_end: float = np.inf) -> float:
+    """The first multiple of `every` after t (inf when time cadence is off), or t_end
+    when that multiple is t_end up to round-off."""
     if every <= 0:
         return np.inf
-    return (np.floor(t / every * (1.0 + 1e-12)) + 1.0) * every
+    due = (np.floor(t / every * (1.0 + 1e-12)) + 1.0) * every
+    return t_end if abs(due - t_end) <= _END_TOLERANCE * t_end else due
+
+
+def landing_step(t: float, dt: float, target: float) -> float:
+    """dt adjusted so the steps meet `target` exactly without a sliver step before it:
+    stretched by at most _LANDING_SLACK to land on it, or, when less than two steps
+    remain, shortened to half of what remains."""
+    remaining = target - t
+    if dt * (1.0 + _LANDING_SLACK) >= remaining:
+        return remaining
+    if dt < remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
 
 
 class History:
@@ -331,7 +349,7 @@ class Simulation:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
         every, every_steps = case.output.every, case.output.every_steps
-        next_time = next_output_time(self.t, every)
+        next_time = next_output_time(self.t, every, case.t_end)
         rate_bound = self._probe_rate_bound()
         dt0 = self._time_step(rate_bound)
         dt_floor = case.dt_min_fraction * dt0
@@ -346,10 +364,8 @@ class Simulation:
                 if self.signal_received is not None:
                     status, code = "interrupted", EXIT_SIGNAL[self.signal_received]
                     break
-                dt = self._time_step(rate_bound)
                 target = min(case.t_end, next_time)
-                if self.t + dt * (1.0 + _LANDING_SLACK) >= target:
-                    dt = target - self.t
+                dt = landing_step(self.t, self._time_step(rate_bound), target)
                 if not (dt > 0.0 and (dt >= dt_floor or target - self.t < dt_floor)):  # also a NaN dt
                     status, code = "unstable", EXIT_UNSTABLE
                     diagnosis = self._diagnose(TIME_STEP, -1, dt, dt0)
@@ -380,7 +396,7 @@ class Simulation:
                 self.history.record(self.t, self.steps, dt, self.particles)
                 at_time = self.t >= next_time
                 if at_time:
-                    next_time = next_output_time(self.t, every)
+                    next_time = next_output_time(self.t, every, case.t_end)
                 if (at_time or (every_steps and self.steps % every_steps == 0)) and self.t < case.t_end:
                     self._write()
                 if self.progress:
