@@ -23,8 +23,11 @@ EXIT_OUTPUT = 4
 # Files a run writes into its output folder (replaced together by --overwrite), and those
 # that mark a folder as holding a run.
 RUN_FILE_PATTERNS = ("snap_*.h5", "snap_*.vtu", "series.xdmf", "series.pvd", "deck.toml", "summary.json",
-                     "history.csv", "failed_state.h5")
+                     "history.csv", "failed_state.h5", "run.log")
 RUN_MARKERS = ("summary.json", "snap_*.h5", "snap_*.vtu")
+# `gsph run out/sod/deck.toml` (a run's resolved deck, whose output.dir is the folder it sits
+# in) repeats the run into this sub-folder, leaving the run it came from untouched.
+RERUN_FOLDER = "rerun"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -201,14 +204,15 @@ def _load_restart(path: Path, case, err: Console):
 def _run(deck: dict, args, err: Console) -> int:
     from gsph_cli.case import build_case
     from gsph_cli.output import OutputError, check_writable
-    from gsph_cli.output.atomic import write_text_atomic
-    from gsph_cli.runner.progress import LineProgress, RichProgress, summary_table
+    from gsph_cli.runner.progress import RunLog, RunProgress, header_lines
     from gsph_cli.runner.simulation import Simulation
 
     if not _set_threads(args.threads, err):
         return EXIT_BAD_INPUT
     case = build_case(deck)
     out_dir = args.out if args.out is not None else case.output.dir
+    if args.out is None and (out_dir / "deck.toml").resolve() == args.deck.resolve():
+        out_dir = out_dir / RERUN_FOLDER  # a run's own deck.toml repeats the run beside it
     if (out_dir / "deck.toml").resolve() == args.deck.resolve():
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
@@ -232,16 +236,33 @@ def _run(deck: dict, args, err: Console) -> int:
         err.print(f"error: output folder: {exc}")
         return EXIT_BAD_INPUT
     console = Console(highlight=False, soft_wrap=True)
-    progress = None if args.quiet else (RichProgress(console) if console.is_terminal else LineProgress(console))
-    sim = Simulation(case, out_dir, progress, restart)  # builds the particles: bad bodies fail here
+    log = RunLog(console, err, quiet=args.quiet)
+    sim = Simulation(case, out_dir, RunProgress(log, live=console.is_terminal), restart)  # bad bodies fail here
     threads = _default_threads(args, sim.particles.n)
     for f in old:  # only now that the new run can start
         f.unlink()
+    log.open(out_dir, append=restart is not None)
+    try:
+        for line in header_lines(case, args.deck, sim.particles.n, threads, out_dir):
+            log.say(line)
+        return _finish(sim, args, out_dir, threads, log)
+    finally:
+        log.close()
+
+
+def _finish(sim, args, out_dir: Path, threads: int, log) -> int:
+    """Step the simulation, then write the summary and tell how it ended."""
+    from gsph_cli.output import OutputError
+    from gsph_cli.output.atomic import write_text_atomic
+    from gsph_cli.runner.progress import LOG_NAME, summary_table
+
+    case = sim.case
     try:
         result = sim.run()
     except OutputError as exc:
-        err.print(f"error: writing output failed: {exc}")
+        log.error(f"error: writing output failed: {exc}")
         return EXIT_OUTPUT
+    files = result.files + [str(out_dir / LOG_NAME), str(out_dir / "summary.json")]
     summary = {
         "gsph_version": __version__,
         "case": case.name,
@@ -260,16 +281,16 @@ def _run(deck: dict, args, err: Console) -> int:
         "peak_memory_bytes": peak_memory_bytes(),
         "conservation": result.conservation,
         "diagnosis": result.diagnosis,
-        "files": result.files,
+        "files": files,
     }
     write_text_atomic(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     if result.diagnosis is not None:
-        _report_instability(result.diagnosis, err)
+        _report_instability(result.diagnosis, log)
     elif result.status == "interrupted":
-        err.print(f"interrupted at t = {result.time:.6g} s (step {result.steps}); the state is saved: continue "
-                  f"with --restart {result.files[-1] if result.files else out_dir}")
-    if not args.quiet:
-        console.print(summary_table(result, out_dir))
+        last = [f for f in result.files if f.endswith(".h5")]
+        log.error(f"interrupted at t = {result.time:.6g} s (step {result.steps}); the state is saved: continue "
+                  f"with --restart {last[-1] if last else out_dir}")
+    log.table(summary_table(result, out_dir, len(files)))
     return result.exit_code
 
 
@@ -281,14 +302,14 @@ def peak_memory_bytes() -> int:
     return int(peak if sys.platform == "darwin" else peak * 1024)  # bytes on macOS, KiB elsewhere
 
 
-def _report_instability(d: dict, err: Console) -> None:
-    err.print(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s): "
+def _report_instability(d: dict, log) -> None:
+    log.error(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s): "
               f"{d['check']}; {d['particles_failing']} particle(s)")
     for q in d["particles"]:
-        err.print(f"  particle {q['particle_id']} ({q['body']}): x = {q['position']}, v = {q['velocity']}, "
+        log.error(f"  particle {q['particle_id']} ({q['body']}): x = {q['position']}, v = {q['velocity']}, "
                   f"rho = {q['density']:.6g}, P = {q['pressure']:.6g}, e = {q['internal_energy']:.6g}, "
                   f"h = {q['smoothing_length']:.6g}")
-    err.print(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
+    log.error(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
               f"last snapshot; the failed state is in failed_state.h5")
 
 

@@ -104,5 +104,6 @@ def load_deck(path: Path, overrides: list[str] = ()) -> dict:
 def resolved_deck_text(deck: dict) -> str:
     """The fully resolved deck as TOML, headed by the program version."""
     header = (f"# Resolved deck written by gsph {__version__}: every default filled in.\n"
-              f"# Rerun with: gsph run <this file>\n")
+              f"# Rerun with: gsph run {deck['output']['dir']}/deck.toml (it writes into "
+              f"{deck['output']['dir']}/rerun; --out chooses another folder)\n")
     return header + tomli_w.dumps(deck)

@@ -94,6 +94,7 @@ def write_hdf5(path: Path, *, index: int, time: float, step: int, dt: float,
         for key, value in attrs.items():
             f.attrs[key] = value
         f.create_dataset("position", data=positions, **_dataset_kwargs(positions, compression))
+        f["position"].attrs["units"] = "m"
         conn = np.arange(n, dtype=np.int64)
         f.create_dataset("connectivity", data=conn, **_dataset_kwargs(conn, compression))
         for fld in fields:

@@ -200,7 +200,7 @@ class Simulation:
         """out_dir None: run without writing anything (studies and tests)."""
         self.case = case
         self.out_dir = Path(out_dir) if out_dir is not None else None
-        self.progress = progress  # object with start(sim), update(sim), stop(); or None
+        self.progress = progress  # a runner.progress.RunProgress, or None
         self.wall = {"setup": 0.0, "jit_compile": 0.0, "stepping": 0.0, "output": 0.0}
         t0 = time.perf_counter()
         self.restart = restart
@@ -235,7 +235,9 @@ class Simulation:
     def _open_series(self) -> None:
         if self.out_dir is None:
             return
-        deck_text = resolved_deck_text(self.case.deck)
+        # output.dir as this run used it (--out included), so the resolved deck names its folder
+        deck_text = resolved_deck_text({**self.case.deck, "output": {**self.case.deck["output"],
+                                                                     "dir": str(self.out_dir)}})
         self.out_dir.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.out_dir / "deck.toml", deck_text)
         self.attrs = {"deck": deck_text, "gsph_version": __version__, "dimension": self.case.dimension,
@@ -344,7 +346,11 @@ class Simulation:
     def run(self) -> RunResult:
         case = self.case
         self._open_series()
+        if self.progress:
+            self.progress.begin_compile()
         self._warm_up()
+        if self.progress:
+            self.progress.end_compile(self.wall["jit_compile"])
         if self.restart is None:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
@@ -425,8 +431,14 @@ class Simulation:
         wall["total"] = sum(wall.values())
         return RunResult(status, code, self.steps, self.t, self.particles.n, wall,
                          dict(self.stepper.times.seconds), conservation,
-                         [str(f) for f in self.series.files] if self.series else [], diagnosis,
+                         self._files_written(), diagnosis,
                          steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps)
+
+
+    def _files_written(self) -> list[str]:
+        if self.series is None:
+            return []
+        return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in ("deck.toml", "history.csv")]
 
 
 def _subset(p: Particles, k: int) -> Particles:

@@ -21,7 +21,7 @@ from gsph_cli.output.atomic import write_text_atomic
 from gsph_cli.sweep.metrics import score
 
 RESULT = "point.json"
-LOG = "run.log"
+LOG = "point.log"  # the point process's terminal output (its run writes run.log itself)
 FINAL = ("completed", "unstable")
 RUN_EXIT_CODES = (0, 3, 130, 143)  # gsph run: completed, unstable, interrupted by SIGINT / SIGTERM
 
@@ -52,7 +52,7 @@ def finished(task: dict) -> dict | None:
 def command(task: dict) -> list[str]:
     sets = [arg for text in task["overrides"] for arg in ("--set", text)]
     return [sys.executable, "-m", "gsph_cli.cli", "run", task["deck"], *sets, "--out", task["folder"],
-            "--threads", "1", "--overwrite"]  # run.log gets its progress lines and summary
+            "--threads", "1", "--overwrite"]  # point.log gets its terminal output
 
 
 def run_point(task: dict) -> dict:
