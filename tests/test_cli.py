@@ -13,7 +13,7 @@ import pytest
 from gsph_cli.cli import main
 from gsph_cli.output import read_snapshot
 
-CHECK_OUTPUTS = Path(__file__).resolve().parents[2] / "shared" / "tools" / "check_outputs.py"
+CHECK_OUTPUTS = Path(__file__).resolve().parents[1] / "tools" / "check_outputs.py"
 
 
 @pytest.fixture
@@ -100,7 +100,6 @@ def test_console_script_plain_progress(small_deck, tmp_path):
     assert "gsph run summary" in proc.stdout and "\x1b[" not in proc.stdout
 
 
-@pytest.mark.skipif(not CHECK_OUTPUTS.exists(), reason="shared/tools/check_outputs.py not found")
 @pytest.mark.skipif(shutil.which("pvpython") is None and
                     __import__("importlib").util.find_spec("vtkmodules") is None,
                     reason="neither ParaView (pvpython) nor the vtk wheel")

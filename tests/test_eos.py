@@ -27,7 +27,7 @@ from gsph_cli.physics.eos import (
     eos_sound_speed,
 )
 
-# (rho0, c0, s, gamma0): REFERENCE.md (Taylor bar iron; Howell & Ball aluminium)
+# (rho0, c0, s, gamma0): docs/REFERENCE.md (Taylor bar iron; Howell & Ball aluminium)
 IRON = (7850.0, 3630.0, 1.8, 1.81)
 ALUMINIUM = (2785.0, 5328.0, 1.338, 2.0)
 

@@ -24,9 +24,7 @@ from gsph_cli.output import series as series_mod
 
 ALL = ["hdf5", "xdmf", "vtu"]
 REPO = Path(__file__).resolve().parents[1]
-# shared/ lies beside the checkout, in development and in CI alike.
-CHECK_OUTPUTS = Path(os.environ.get("GSPH_CHECK_OUTPUTS",
-                                    REPO.parent / "shared" / "tools" / "check_outputs.py"))
+CHECK_OUTPUTS = REPO / "tools" / "check_outputs.py"
 
 
 def make_fields(n: int, seed: int = 0, dim: int = 3) -> list[Field]:
@@ -449,7 +447,6 @@ def _viewer_available() -> bool:
         importlib.util.find_spec("vtkmodules") is not None
 
 
-@pytest.mark.skipif(not CHECK_OUTPUTS.exists(), reason=f"{CHECK_OUTPUTS} not found")
 @pytest.mark.skipif(not _viewer_available(), reason="neither ParaView (pvpython) nor vtk")
 def test_paraview_reads_outputs(tmp_path):
     """The real ParaView/VTK readers open the XDMF (all three ParaView XDMF
@@ -462,3 +459,13 @@ def test_paraview_reads_outputs(tmp_path):
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=150)
     assert p.returncode == 0, p.stdout + p.stderr
     assert p.stdout.strip().splitlines()[-1].endswith(" 0 failed"), p.stdout
+
+
+@pytest.mark.skipif(importlib.util.find_spec("vtkmodules") is None, reason="no vtk wheel")
+def test_checker_fails_on_a_missing_snapshot(tmp_path):
+    """tools/check_outputs.py sees a step ParaView would load with no points."""
+    write_series(tmp_path, nsnap=3, n=50, dim=2, formats=["hdf5", "xdmf"])
+    (tmp_path / "snap_00001.h5").unlink()
+    p = subprocess.run([sys.executable, str(CHECK_OUTPUTS), "--backend", "vtk", str(tmp_path / "series.xdmf")],
+                       capture_output=True, text=True, timeout=150)
+    assert p.returncode == 1 and p.stdout.strip().endswith("0 passed, 1 failed"), p.stdout + p.stderr

@@ -62,7 +62,7 @@ def test_first_order_decreases_with_resolution(sod_runs, q):
 
 def test_first_order_density_offset_is_the_method(sod_runs):
     """First order's continuity density with v* drifts from the particles' own volume density
-    m / dx behind the shock (DESIGN.md: an O(1) offset, not a bug). Its pressure then runs the
+    m / dx behind the shock (docs/METHOD.md: an offset, not a bug). Its pressure then runs the
     shock ahead, which is why first-order L1(u) does not fall with resolution. Pin the diagnosis:
     the lattice density m/dx is right to 1% while the continuity density is several % low."""
     p = sod_runs[400, 1][2]

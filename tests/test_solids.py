@@ -11,7 +11,7 @@ from gsph_cli.physics.kernels import KERNEL_CODES, kernel_dwdr
 from gsph_cli.physics.strength import von_mises_stress
 from gsph_cli.runner.simulation import Simulation, Totals
 
-RHO0, C0, S, GAMMA0, G = 7850.0, 3630.0, 1.8, 1.81, 80e9  # iron (REFERENCE.md)
+RHO0, C0, S, GAMMA0, G = 7850.0, 3630.0, 1.8, 1.81, 80e9  # iron (docs/REFERENCE.md)
 
 
 def plates_1d(up, t_end, strength="", kernel="gaussian", order=1, dx=1e-4, kind="gsph"):

@@ -1,7 +1,7 @@
 """Tests of the Dukowicz (1985) two-shock solver, gsph_cli.physics.two_shock.
 
 References: the Hugoniot pressure of a symmetric impact, rho0 (c0 + s up) up
-(REFERENCE.md); the two-shock equations p* = p_R + W_R (u* - u_R) =
+(docs/REFERENCE.md); the two-shock equations p* = p_R + W_R (u* - u_R) =
 p_L - W_L (u* - u_L), W_K = rho_K (a_K + A_K |u* - u_K|), solved here
 independently by bisection; the exact ideal-gas solver for gases.
 """
@@ -15,7 +15,7 @@ from gsph_cli.physics.eos import MIE_GRUNEISEN, N_EOS_PARAMETERS, eos_shock_para
 from gsph_cli.physics.riemann import exact_ideal_gas
 from gsph_cli.physics.two_shock import two_shock
 
-IRON = (7850.0, 3630.0, 1.8)  # rho0, c0, s (REFERENCE.md)
+IRON = (7850.0, 3630.0, 1.8)  # rho0, c0, s (docs/REFERENCE.md)
 ALUMINIUM = (2785.0, 5328.0, 1.338)
 GAMMA = 1.4
 A_GAS = 0.5 * (GAMMA + 1.0)
@@ -79,7 +79,7 @@ def test_symmetric_solid_impact_is_the_hugoniot(material, up):
 
 def test_symmetric_aluminium_impact_at_3_1_km_s():
     p_star, _ = two_shock(*solid_state(ALUMINIUM, 1550.0), *solid_state(ALUMINIUM, -1550.0))
-    assert p_star == pytest.approx(31.95e9, abs=0.005e9)  # REFERENCE.md
+    assert p_star == pytest.approx(31.95e9, abs=0.005e9)  # docs/REFERENCE.md
 
 
 def test_shock_parameters_from_the_eos_row():
