@@ -19,6 +19,7 @@ from gsph_cli.deck import DeckError, load_deck
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_OUTPUT = 4
+POST_COMMANDS = ("plot", "view", "init")  # gsph_cli.post.commands
 
 # Files a run writes into its output folder (replaced together by --overwrite), and those
 # that mark a folder as holding a run.
@@ -65,6 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--target-error", type=float, default=None, metavar="E",
                        help="print the cheapest configuration whose error metric is at most E")
     sweep.add_argument("--list", action="store_true", help="list the points and their overrides; run nothing")
+    from gsph_cli.post.commands import add_post_commands
+    add_post_commands(sub)
     return ap
 
 
@@ -79,6 +82,9 @@ def main(argv=None) -> int:
             return EXIT_OK
         if args.command == "sweep":
             return _sweep(args, err)
+        if args.command in POST_COMMANDS:
+            from gsph_cli.post.commands import run_post_command
+            return run_post_command(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
             return _check(deck)
