@@ -21,6 +21,10 @@ class OutputConfig:
     every: float  # simulated seconds between snapshots, 0 = off
     every_steps: int  # steps between snapshots, 0 = off
     formats: tuple[str, ...]
+    precision: str = "float64"  # of the floating-point fields in the files
+    hdf5_compression: str | None = None  # "gzip", "lzf" or None
+    vtu_compression: bool = True  # meshio's zlib
+    vtu_every: int = 1  # the VTU of every Nth snapshot (first and last always)
 
 
 @dataclass(frozen=True)
@@ -69,7 +73,9 @@ def build_case(deck: dict) -> Case:
         h_max_factor=s["h_max_factor"],
     )
     o = deck["output"]
-    output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]))
+    output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]), o["precision"],
+                          None if o["hdf5_compression"] == "none" else o["hdf5_compression"],
+                          o["vtu_compression"] == "zlib", o["vtu_every"])
     return Case(
         name=deck["case"]["name"],
         dimension=deck["case"]["dimension"],

@@ -225,6 +225,16 @@ OUTPUT = Section(
         "formats": Value("str_list", "Files to write: hdf5 snapshots, an xdmf series over them (needs hdf5), "
                          "vtu files with a pvd collection.", default=["hdf5", "xdmf", "vtu"],
                          choices=("hdf5", "xdmf", "vtu")),
+        "precision": Value("str", "Floating-point fields in the files: float64, or float32 for half the size "
+                           "(positions stay float64; a restart from a float32 snapshot is not bitwise).",
+                           default="float64", choices=("float64", "float32")),
+        "hdf5_compression": Value("str", "Compression of the HDF5 datasets: none, gzip (level 1, with shuffle; "
+                                  "ParaView reads it), or lzf (h5py only: ParaView cannot read it, so not "
+                                  "with xdmf).", default="none", choices=("none", "gzip", "lzf")),
+        "vtu_compression": Value("str", "Compression of the VTU files: zlib (ParaView reads it), or none.",
+                                 default="zlib", choices=("zlib", "none")),
+        "vtu_every": Value("int", "Write the VTU of every Nth snapshot only (the first and last always); the "
+                           "HDF5 keeps them all.", default=1, check=at_least(1)),
     },
     required=False,
 )

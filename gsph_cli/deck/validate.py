@@ -399,3 +399,6 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
                                       f"got {show(formats)}")
     if len(set(formats)) != len(formats):
         r.fail(("output", "formats"), f"lists a format twice, got {show(formats)}")
+    if deck["output"]["hdf5_compression"] == "lzf" and "xdmf" in formats:
+        r.fail(("output", "hdf5_compression"), 'ParaView cannot read lzf through the XDMF; use "gzip", or drop '
+                                               f'"xdmf" from output.formats, got "lzf"')

@@ -32,12 +32,11 @@ RESERVED_DATASETS = ("position", "connectivity")
 # including the one ParaView bundles.
 LIBVER = ("v108", "v108")
 
-# Deflate level for the datasets, or None.  Measured here (100k particles,
-# 34 arrays, 30 MB per snapshot, smooth fields plus noisy ones): level 1 with
-# shuffle wrote in ~360 ms instead of ~20 ms for files only ~24 % smaller, so
-# compression is off by default.  Only deflate is an option, because
-# ParaView's HDF5 has no lzf/blosc filters.
-COMPRESSION: int | None = None
+# Compression of the datasets (output.hdf5_compression), off by default.  Measured
+# here (100k particles, 34 arrays, 30 MB per snapshot, smooth fields plus noisy
+# ones): gzip level 1 with shuffle wrote in ~360 ms instead of ~20 ms for files
+# only ~24 % smaller.  ParaView's HDF5 has gzip but no lzf filter.
+GZIP_LEVEL = 1
 
 
 @dataclass(frozen=True)
@@ -61,16 +60,16 @@ class SnapshotInfo:
     datasets: tuple[DatasetInfo, ...]
 
 
-def _dataset_kwargs(arr: np.ndarray, compression: int | None) -> dict:
+def _dataset_kwargs(arr: np.ndarray, compression: str | None) -> dict:
     if compression is None or arr.size == 0:
         return {}
-    return {"compression": "gzip", "compression_opts": int(compression), "shuffle": True,
-            "chunks": True}
+    level = {"compression_opts": GZIP_LEVEL} if compression == "gzip" else {}
+    return {"compression": compression, "shuffle": True, "chunks": True, **level}
 
 
 def write_hdf5(path: Path, *, index: int, time: float, step: int, dt: float,
                positions: np.ndarray, fields, attrs: dict,
-               durable: bool = True) -> tuple[DatasetInfo, ...]:
+               durable: bool = True, compression: str | None = None) -> tuple[DatasetInfo, ...]:
     """Write one snapshot to ``path`` (the caller's temporary name).
 
     The HDF5 file is assembled in memory (core driver, no backing store) and
@@ -80,7 +79,6 @@ def write_hdf5(path: Path, *, index: int, time: float, step: int, dt: float,
     disk error is an ordinary ``OSError`` from ``write``.  It also costs no
     time (building the image of a 30 MB snapshot takes ~25 ms).
     """
-    compression = COMPRESSION
     n = positions.shape[0]
     infos = []
     estimate = positions.nbytes + 8 * n + sum(f.data.nbytes for f in fields) \

@@ -193,7 +193,8 @@ class SnapshotSeries:
     """Writes numbered snapshots into ``out_dir`` and keeps the index files current."""
 
     def __init__(self, out_dir: Path, formats: Iterable[str],
-                 attrs: dict[str, str | int | float], append: bool = False):
+                 attrs: dict[str, str | int | float], append: bool = False,
+                 hdf5_compression: str | None = None, vtu_compression: bool = False):
         """formats: any of "hdf5", "xdmf", "vtu" ("xdmf" requires "hdf5").
 
         attrs are stored on every HDF5 snapshot.  append=False starts a new
@@ -210,6 +211,7 @@ class SnapshotSeries:
         self.formats = _normalize_formats(formats)
         self.attrs = _check_attrs(attrs)
         self.append = bool(append)
+        self.hdf5_compression, self.vtu_compression = hdf5_compression, vtu_compression
         check_writable(self.out_dir)
         remove_stale_temps(self.out_dir, _OWNED_RE)
         self._h5: list[SnapshotInfo] = []
@@ -305,8 +307,8 @@ class SnapshotSeries:
 
     # ------------------------------------------------------------------ write
     def write(self, *, step: int, time: float, dt: float, positions: np.ndarray,
-              fields: list[Field]) -> list[Path]:
-        """Write one snapshot in every format and refresh the index files.
+              fields: list[Field], vtu: bool = True) -> list[Path]:
+        """Write one snapshot in every format (the VTU only if ``vtu``) and refresh the index files.
 
         positions (N, d) with d in 1..3 (padded to 3 components with zeros).
         Returns the paths written (snapshot files, then index files).
@@ -342,14 +344,15 @@ class SnapshotSeries:
                 data_temps.append((tmp, current))
                 infos = _hdf5.write_hdf5(tmp, index=index, time=time, step=step, dt=dt,
                                          positions=pos, fields=flds, attrs=self.attrs,
-                                         durable=DURABLE)
+                                         durable=DURABLE, compression=self.hdf5_compression)
                 snap = SnapshotInfo(index, current, time, n, infos)
                 h5_list.append(snap)
-            if "vtu" in self.formats:
+            vtu = vtu and "vtu" in self.formats
+            if vtu:
                 current = self.out_dir / f"{stem}.vtu"
                 tmp = temp_path(current)
                 data_temps.append((tmp, current))
-                _vtk.write_vtu(tmp, pos, flds)
+                _vtk.write_vtu(tmp, pos, flds, self.vtu_compression)
                 if DURABLE:
                     fsync_path(tmp)
                 vtu_list.append(_VtuEntry(index, time, current))
@@ -359,7 +362,7 @@ class SnapshotSeries:
                 grids[index] = _xdmf.grid_xml(h5_list[-1])
                 text = _xdmf.collection_xml([grids[s.index] for s in h5_list])
                 index_temps.append(self._stage_text(current, text))
-            if "vtu" in self.formats:
+            if vtu:
                 current = self.out_dir / PVD_NAME
                 text = _vtk.pvd_xml([(v.time, v.path.name) for v in vtu_list])
                 index_temps.append(self._stage_text(current, text))

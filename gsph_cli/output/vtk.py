@@ -9,12 +9,12 @@ import meshio
 import numpy as np
 
 
-def write_vtu(path: Path, positions: np.ndarray, fields) -> None:
+def write_vtu(path: Path, positions: np.ndarray, fields, compress: bool = False) -> None:
     """Write one snapshot as a VTU with one vertex cell per particle.
 
     ``path`` is the caller's temporary name, hence the explicit file_format.
-    Binary, uncompressed (meshio's zlib is the slowest part of its writer),
-    64-bit block headers so very large arrays are fine.
+    Binary, zlib-compressed if ``compress`` (meshio's zlib is the slowest part
+    of its writer), 64-bit block headers so very large arrays are fine.
     """
     n = positions.shape[0]
     point_data = {}
@@ -26,7 +26,7 @@ def write_vtu(path: Path, positions: np.ndarray, fields) -> None:
     mesh = meshio.Mesh(points=positions,
                        cells=[("vertex", np.arange(n, dtype=np.int64)[:, None])],
                        point_data=point_data)
-    meshio.write(str(path), mesh, file_format="vtu", binary=True, compression=None,
+    meshio.write(str(path), mesh, file_format="vtu", binary=True, compression="zlib" if compress else None,
                  header_type="UInt64")
 
 

@@ -110,7 +110,9 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
 
 def particles_from_snapshot(snap: dict, dimension: int) -> Particles:
     """The particle state stored in a snapshot (read_snapshot), for a restart."""
-    f, d = snap["fields"], dimension
+    d = dimension
+    # a float32 snapshot (output.precision) restarts in float64, the core's type
+    f = {k: v.astype(np.float64) if v.dtype == np.float32 else v for k, v in snap["fields"].items()}
     n = f["density"].shape[0]
     return Particles(
         x=np.ascontiguousarray(snap["positions"][:, :d]), v=np.ascontiguousarray(f["velocity"][:, :d]),
@@ -242,16 +244,22 @@ class Simulation:
         write_text_atomic(self.out_dir / "deck.toml", deck_text)
         self.attrs = {"deck": deck_text, "gsph_version": __version__, "dimension": self.case.dimension,
                       "units": "SI (m, kg, s, Pa, J/kg)", "initial_totals": self.initial.to_json()}
-        self.series = SnapshotSeries(self.out_dir, self.case.output.formats, attrs=self.attrs,
-                                     append=self.restart is not None)
+        o = self.case.output
+        self.series = SnapshotSeries(self.out_dir, o.formats, attrs=self.attrs, append=self.restart is not None,
+                                     hdf5_compression=o.hdf5_compression, vtu_compression=o.vtu_compression)
 
-    def _write(self) -> None:
+    def _write(self, final: bool = False) -> None:
         if self.series is None or self._written_step == self.steps:
             return
         self._written_step = self.steps
         t0 = time.perf_counter()
+        o = self.case.output
         positions, fields = snapshot_fields(self.particles, self.case.materials.any_strength)
-        self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields)
+        if o.precision == "float32":
+            fields = [Field(f.name, f.data.astype(np.float32), f.units) if f.data.dtype == np.float64 else f
+                      for f in fields]
+        self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields,
+                          vtu=final or self.series.next_index % o.vtu_every == 0)
         write_text_atomic(self.out_dir / "history.csv", self.history.csv())
         self.wall["output"] += time.perf_counter() - t0
 
@@ -413,7 +421,7 @@ class Simulation:
             self.wall["stepping"] = time.perf_counter() - t_run - (self.wall["output"] - output_before)
             if self.progress:
                 self.progress.stop()
-        self._write()  # the final state: t_end, the last good state, or where the signal stopped us
+        self._write(final=True)  # the final state: t_end, the last good state, or where the signal stopped us
         return self._result(status, code, diagnosis)
 
     def _result(self, status: str, code: int, diagnosis: dict | None) -> RunResult:
