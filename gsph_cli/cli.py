@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 
 from gsph_cli import __version__
 from gsph_cli.deck import DeckError, load_deck
@@ -24,7 +25,7 @@ POST_COMMANDS = ("plot", "view", "init")  # gsph_cli.post.commands
 # Files a run writes into its output folder (replaced together by --overwrite), and those
 # that mark a folder as holding a run.
 RUN_FILE_PATTERNS = ("snap_*.h5", "snap_*.vtu", "series.xdmf", "series.pvd", "deck.toml", "summary.json",
-                     "history.csv", "failed_state.h5", "run.log")
+                     "history.csv", "failed_state.h5", "run.log", "observables.csv")
 RUN_MARKERS = ("summary.json", "snap_*.h5", "snap_*.vtu")
 # `gsph run out/sod/deck.toml` (a run's resolved deck, whose output.dir is the folder it sits
 # in) repeats the run into this sub-folder, leaving the run it came from untouched.
@@ -90,7 +91,7 @@ def main(argv=None) -> int:
             return _check(deck)
         return _run(deck, args, err)
     except DeckError as exc:
-        err.print(f"[red]error:[/red] {exc}", markup=True, highlight=False)
+        err.print(f"[red]error:[/red] {escape(str(exc))}", markup=True, highlight=False)  # [[walls]] is not markup
         return EXIT_BAD_INPUT
 
 

@@ -26,14 +26,19 @@ def bar_length(first: dict, last: dict, deck: dict) -> float:
     return float(x.max() - x.min() + _spacing(deck))
 
 
-def _face_extent(x: np.ndarray, deck: dict) -> float:
-    """Width of the particles within two spacings of the lowest one: in 2D their x-extent
-    plus a spacing; in 3D twice their largest distance from the axis, plus a spacing."""
-    up, dx = _bar_axis(deck), _spacing(deck)
+def face_extent(x: np.ndarray, dimension: int, dx: float) -> float:
+    """Width of the particles within two spacings of the lowest one (along the last axis):
+    in 2D their x-extent plus a spacing; in 3D twice their largest distance from the axis,
+    plus a spacing."""
+    up = dimension - 1
     near = x[:, up] < x[:, up].min() + 2.0 * dx
-    if deck["case"]["dimension"] == 2:
+    if dimension == 2:
         return float(np.ptp(x[near, 0]) + dx)
     return float(2.0 * np.hypot(x[near, 0], x[near, 1]).max() + dx)
+
+
+def _face_extent(x: np.ndarray, deck: dict) -> float:
+    return face_extent(x, deck["case"]["dimension"], _spacing(deck))
 
 
 def face_width(first: dict, last: dict, deck: dict) -> float:

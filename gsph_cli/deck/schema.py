@@ -17,6 +17,7 @@ from gsph_cli.deck.spec import (
     greater,
     open_interval,
 )
+from gsph_cli.analysis.monitor import OBSERVABLE_NAMES, PROBE_FIELDS
 from gsph_cli.physics.kernels import KERNEL_CODES
 
 
@@ -239,6 +240,32 @@ OUTPUT = Section(
     required=False,
 )
 
+PROBE = Section(
+    "A point fixed in space where fields are sampled over time (a column of observables.csv per field): "
+    "the kernel-weighted (Shepard) average of the particles whose support covers it, empty when none does.",
+    {
+        "name": Value("str", "Probe name (heads its columns).",
+                      default=Derived("probe<index>", lambda root, path: f"probe{path[1]}"), check=identifier),
+        "point": Value("vector", "Where the probe sits.", unit="m"),
+        "fields": Value("str_list", "Fields sampled; velocity gives one column per component.",
+                        default=["pressure"], choices=PROBE_FIELDS),
+    },
+)
+
+OBSERVABLES = Section(
+    "Quantities of the whole run recorded over time in observables.csv beside history.csv, with the probes.",
+    {
+        "names": Value("str_list", "Observables: bar_length (extent along the last axis plus a spacing), "
+                       "face_width and face_radius (the impact face, within two spacings of the lowest particle), "
+                       "max_pressure, min_pressure and kinetic_energy, each per body; wall_force, the force the "
+                       "walls exert on the particles (N; per metre of depth in 2D, per m^2 in 1D), per axis.",
+                       default=[], choices=OBSERVABLE_NAMES),
+        "every_steps": Value("int", "Steps between rows of observables.csv (the first and last steps always).",
+                             default=1, check=at_least(1)),
+    },
+    required=False,
+)
+
 DECK = Section(
     "A gsph input deck.",
     {
@@ -249,5 +276,7 @@ DECK = Section(
         "walls": TableArray("Rigid walls: [[walls]], none by default.", WALL, min_items=0),
         "periodic": TableArray("Periodic axes: [[periodic]], none by default.", PERIODIC, min_items=0),
         "output": OUTPUT,
+        "probes": TableArray("Probes: [[probes]], none by default.", PROBE, min_items=0),
+        "observables": OBSERVABLES,
     },
 )

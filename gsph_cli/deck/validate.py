@@ -272,6 +272,25 @@ def resolve(data: dict, source: str = "") -> dict:
     return resolved
 
 
+def _check_monitor(deck: dict, r: _Resolver) -> None:
+    """Probes and observables that the case can give."""
+    dim = deck["case"]["dimension"]
+    names = set()
+    for k, probe in enumerate(deck["probes"]):
+        if len(probe["point"]) != dim:
+            r.fail(("probes", k, "point"), f"must have {dim} component{'s' if dim > 1 else ''} (case.dimension = "
+                                           f"{dim}), got {show(probe['point'])}")
+        if probe["name"] in names:
+            r.fail(("probes", k, "name"), f"another probe has this name, got {show(probe['name'])}")
+        names.add(probe["name"])
+    wanted = deck["observables"]["names"]
+    if "wall_force" in wanted and not deck["walls"]:
+        r.fail(("observables", "names"), 'wall_force needs [[walls]], and the deck has none, got "wall_force"')
+    for face in ("face_width", "face_radius"):
+        if face in wanted and dim == 1:
+            r.fail(("observables", "names"), f'{face} needs case.dimension 2 or 3, got "{face}"')
+
+
 def _check_consistency(deck: dict, r: _Resolver) -> None:
     """Rules that tie several keys together."""
     dim = deck["case"]["dimension"]
@@ -399,6 +418,7 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
                                       f"got {show(formats)}")
     if len(set(formats)) != len(formats):
         r.fail(("output", "formats"), f"lists a format twice, got {show(formats)}")
+    _check_monitor(deck, r)
     if deck["output"]["hdf5_compression"] == "lzf" and "xdmf" in formats:
         r.fail(("output", "hdf5_compression"), 'ParaView cannot read lzf through the XDMF; use "gzip", or drop '
                                                f'"xdmf" from output.formats, got "lzf"')

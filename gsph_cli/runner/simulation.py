@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from gsph_cli import __version__
+from gsph_cli.analysis.monitor import CSV_NAME as MONITOR_CSV
+from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
@@ -216,6 +218,10 @@ class Simulation:
         self.initial = restart.initial if restart else Totals.of(self.particles)
         self.history = History.read(self.out_dir / "history.csv", self.steps) if restart and self.out_dir \
             else History()
+        self.monitor = None
+        if Monitor.wanted(case.deck):
+            rows = Monitor.read_rows(self.out_dir / MONITOR_CSV, self.steps) if restart and self.out_dir else None
+            self.monitor = Monitor(case.deck, case.body_names, rows)
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.signal_received = None
@@ -261,6 +267,8 @@ class Simulation:
         self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields,
                           vtu=final or self.series.next_index % o.vtu_every == 0)
         write_text_atomic(self.out_dir / "history.csv", self.history.csv())
+        if self.monitor is not None:
+            write_text_atomic(self.out_dir / MONITOR_CSV, self.monitor.csv())
         self.wall["output"] += time.perf_counter() - t0
 
     def _scan(self, p: Particles | None = None) -> tuple[int, int]:
@@ -359,6 +367,8 @@ class Simulation:
         self._warm_up()
         if self.progress:
             self.progress.end_compile(self.wall["jit_compile"])
+        if self.monitor is not None:
+            self.monitor.record(self.t, self.steps, self.particles)
         if self.restart is None:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
@@ -408,6 +418,8 @@ class Simulation:
                 if self.steps % REORDER_EVERY == 0:  # a restart from this step's snapshot resumes in this order
                     self.stepper.reorder()
                 self.history.record(self.t, self.steps, dt, self.particles)
+                if self.monitor is not None:
+                    self.monitor.record(self.t, self.steps, self.particles)
                 at_time = self.t >= next_time
                 if at_time:
                     next_time = next_output_time(self.t, every, case.t_end)
@@ -421,6 +433,8 @@ class Simulation:
             self.wall["stepping"] = time.perf_counter() - t_run - (self.wall["output"] - output_before)
             if self.progress:
                 self.progress.stop()
+        if self.monitor is not None:
+            self.monitor.record(self.t, self.steps, self.particles, final=True)
         self._write(final=True)  # the final state: t_end, the last good state, or where the signal stopped us
         return self._result(status, code, diagnosis)
 
@@ -446,7 +460,8 @@ class Simulation:
     def _files_written(self) -> list[str]:
         if self.series is None:
             return []
-        return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in ("deck.toml", "history.csv")]
+        extra = ("deck.toml", "history.csv") + ((MONITOR_CSV,) if self.monitor is not None else ())
+        return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in extra]
 
 
 def _subset(p: Particles, k: int) -> Particles:
