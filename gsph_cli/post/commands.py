@@ -18,6 +18,7 @@ def add_post_commands(sub) -> None:
     plot.add_argument("--time", type=float, default=None, metavar="T",
                       help="the snapshot nearest to T seconds (default: the last)")
     plot.add_argument("--out", type=Path, default=None, help="the PNG (default: RUN/FIELD_snap_NNNNN.png)")
+    plot.add_argument("--dpi", type=int, default=110, help="resolution of the PNG (default 110)")
     view = sub.add_parser("view", help="write a ParaView Python state that opens a run's series")
     view.add_argument("run", type=Path, metavar="RUN", help="a run's output folder, e.g. out/sod")
     view.add_argument("--field", default="pressure", help="field to colour by (default pressure)")
@@ -40,7 +41,9 @@ def run_post_command(args, err: Console) -> int:
 def _plot(args) -> int:
     from gsph_cli.post.plot import plot_snapshot
 
-    print(f"picture: {plot_snapshot(args.run, args.field, args.time, args.out)}")
+    if not 20 <= args.dpi <= 1000:
+        raise PostError(f"--dpi: must be between 20 and 1000, got {args.dpi}")
+    print(f"picture: {plot_snapshot(args.run, args.field, args.time, args.out, args.dpi)}")
     return 0
 
 

@@ -5,6 +5,7 @@
 1D: the field against x. The colour bar carries the field's units, the title the time.
 """
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -88,9 +89,21 @@ def plot_snapshot(run: Path, field: str = "pressure", time: float | None = None,
     ax.set_title(title, fontsize=10)
     png = out if out is not None else run / f"{field.replace(':', '_')}_{snap['path'].stem}.png"
     try:
-        fig.savefig(png, dpi=dpi, bbox_inches="tight")
+        _save_with_palette(fig, png, dpi)
     except OSError as exc:
         raise PostError(f"--out: cannot write {png}: {exc.strerror or exc}") from None
     finally:
         plt.close(fig)
     return png
+
+
+def _save_with_palette(fig, png: Path, dpi: int) -> None:
+    """Save as a 256-colour PNG: a third of the size of matplotlib's RGBA (the antialiased
+    disc edges cost the bytes), with no difference to the eye."""
+    from PIL import Image  # matplotlib's own dependency
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, dpi=dpi, bbox_inches="tight", format="png")
+    buffer.seek(0)
+    Image.open(buffer).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(
+        png, format="PNG", optimize=True)
