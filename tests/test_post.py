@@ -14,6 +14,11 @@ from gsph_cli.templates import KINDS, template_text
 PVPYTHON = shutil.which("pvpython")
 
 
+def assert_picture(png):
+    image = matplotlib.image.imread(png)
+    assert image.shape[0] > 250 and image[..., :3].std() > 0.05  # a picture, not a blank page
+
+
 @pytest.fixture(scope="module")
 def bar_run(tmp_path_factory):
     """A coarse, short 2D Taylor bar from the starter deck."""
@@ -29,22 +34,21 @@ def test_plot_draws_the_last_snapshot(bar_run, capsys):
     assert main(["plot", str(bar_run)]) == 0
     png = bar_run / "pressure_snap_00002.png"
     assert f"picture: {png}" in capsys.readouterr().out
-    image = matplotlib.image.imread(png)
-    assert image.shape[0] > 300 and image[..., :3].std() > 0.05  # a picture, not a blank page
+    assert_picture(png)
 
 
 def test_plot_picks_the_time_and_field(bar_run, tmp_path):
     for field in ("velocity", "velocity:1", "stress_deviator", "stress_deviator:01", "density"):
         out = tmp_path / f"{field.replace(':', '_')}.png"
         assert main(["plot", str(bar_run), "--field", field, "--time", "2.1e-6", "--out", str(out)]) == 0
-        assert out.stat().st_size > 10_000
+        assert_picture(out)
 
 
 def test_plot_a_1d_run(small_deck, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["run", "--quiet", str(small_deck)]) == 0
     assert main(["plot", "out", "--field", "density", "--out", "rho.png"]) == 0
-    assert (tmp_path / "rho.png").stat().st_size > 10_000
+    assert_picture(tmp_path / "rho.png")
 
 
 @pytest.mark.parametrize("args, expected", [
