@@ -368,3 +368,19 @@ def test_sigterm_stops_the_sweep_and_a_rerun_goes_on(sweep_file):
     assert rerun.returncode == 0, rerun.stderr
     assert rerun.stdout.count("finished earlier") == done
     assert len(list(runs.glob("*/point.json"))) == 4
+
+
+def test_default_recommendation_and_target_lines(sweep_file, capsys, monkeypatch):
+    """Without --target-error the report names the cheapest points within 0.01 and 0.001 (or
+    estimates them), and the sweep PNG draws those targets."""
+    import matplotlib.axes
+
+    drawn = []
+    real = matplotlib.axes.Axes.axhline
+    monkeypatch.setattr(matplotlib.axes.Axes, "axhline",
+                        lambda self, y=0, *a, **k: drawn.append(y) or real(self, y, *a, **k))
+    assert run_tiny(sweep_file) == 0
+    out = capsys.readouterr().out
+    assert "without --target-error, the cheapest points for L1_rho <= 0.01 and <= 0.001" in out
+    assert "L1_rho <= 0.01" in out and "L1_rho <= 0.001" in out
+    assert sorted(set(drawn)) == [0.001, 0.01]

@@ -68,11 +68,20 @@ def run_sweep(sweep, jobs: int | None, dask: str | None, target: float | None, l
     self_referenced = m["kind"] == "observables" and m["error"] not in m["reference"]
     fits = report.convergence(table_rows, column, m["error"] if self_referenced else None)
     console.print(_orders_table(fits, m["error"] if self_referenced else column, self_referenced))
-    report.plot(sweep, table_rows, fits, png_path)
+    targets = (target,) if target is not None else DEFAULT_TARGETS
+    report.plot(sweep, table_rows, fits, png_path, targets)
     console.print(f"results: {csv_path}; plot: {png_path}")
-    if target is not None:
-        _print_target(table_rows, fits, column, target, console, extrapolate=not self_referenced)
+    if target is None:
+        console.print(f"without --target-error, the cheapest points for {column} <= "
+                      + " and <= ".join(f"{t:g}" for t in DEFAULT_TARGETS) + ":")
+    for t in targets:
+        _print_target(table_rows, fits, column, t, console, extrapolate=not self_referenced)
     return _exit_code(rows, err)
+
+
+# The recommendation printed without --target-error: errors of 1% and 0.1% (relative for
+# observables; for Sod's L1 errors, of a density of order 1).
+DEFAULT_TARGETS = (0.01, 0.001)
 
 
 def _orders_table(fits: dict, column: str, successive: bool) -> Table:

@@ -167,13 +167,14 @@ def table(sweep, rows: list[dict]) -> Table:
     return t
 
 
-def plot(sweep, rows: list[dict], fits: dict, path: Path) -> None:
-    """Left: error against cost, log axes, the Pareto front joined and labelled. Right: error
-    against spacing per configuration, with its fitted order."""
+def plot(sweep, rows: list[dict], fits: dict, path: Path, targets=()) -> None:
+    """Left: error against cost, log axes, the Pareto front joined and labelled, the target
+    errors as lines. Right: error against spacing per configuration, with its fitted order."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter, NullFormatter
 
     column = sweep.error_column
     pts = usable(rows, column)
@@ -196,9 +197,16 @@ def plot(sweep, rows: list[dict], fits: dict, path: Path) -> None:
         for r in front:
             ax.annotate(f"{r['configuration']}, r={_fmt(r['refine'])}", (r["cost_seconds"], r[column]),
                         textcoords="offset points", xytext=(5, 4), fontsize=7)
-    for a, xlabel in ((ax, "cost: stepping + output wall time [s]"), (bx, "spacing of the first body")):
+    for t in targets:
+        for a in (ax, bx):
+            a.axhline(t, color="grey", ls=":", lw=1.2, label=f"target {column} = {t:g}")
+    plain = FuncFormatter(lambda v, _: f"{v:g}")  # 0.1, 1, 10 rather than 10^-1, 10^0, 10^1
+    for a, xlabel in ((ax, "cost: stepping + output wall time [s]"), (bx, "spacing of the first body [m]")):
         a.set_xscale("log")
         a.set_yscale("log")
+        for axis in (a.xaxis, a.yaxis):
+            axis.set_major_formatter(plain)
+            axis.set_minor_formatter(NullFormatter())
         a.set_xlabel(xlabel)
         a.set_ylabel(column)
         a.grid(True, which="both", alpha=0.3)
