@@ -4,10 +4,15 @@
     python tools/compare.py taylor [--run]   # section 7.2: pressure; length, face width
     python tools/compare.py impact [--run]   # section 7.3: xx deviatoric stress; fragments, clumping
     python tools/compare.py shear  [--run]   # section 7.4: pressure; shear-layer thickness, viscosity
+    python tools/compare.py taylor --run --coarsen 2 --set case.t_end=10e-6   # a quick look
 
---run runs the family's decks first (into their output folders, replacing earlier runs);
-without it the outputs already there are read. Prints one table of observables and
-writes out/compare_<family>.png: one panel per configuration, one colour scale.
+--run runs the family's decks first (with this interpreter's gsph, replacing earlier runs in
+their folders); --coarsen F multiplies every body's spacing by F, and those runs go to
+out/compare/<deck>_coarse<F>; --set passes overrides to every run. Without --run the
+outputs already there are read. Prints one table of observables and writes
+out/compare_<family>.png: one panel per configuration, all of one size on the same axes, on
+one colour scale taken from the GSPH panels (1st to 99th percentile, symmetric about zero
+for a field of both signs), so that AVSPH's noise does not wash out their structure.
 """
 
 import argparse
@@ -35,8 +40,29 @@ FAMILIES = {
 }
 
 
-def out_dir(name: str) -> Path:
-    return Path(tomllib.loads((ROOT / "decks" / f"{name}.toml").read_text())["output"]["dir"])
+def deck_of(name: str) -> dict:
+    return tomllib.loads((ROOT / "decks" / f"{name}.toml").read_text())
+
+
+def out_dir(name: str, coarsen: float = 1.0) -> Path:
+    if coarsen != 1.0:
+        return Path("out") / "compare" / f"{name}_coarse{coarsen:g}"
+    return Path(deck_of(name)["output"]["dir"])
+
+
+def run_deck(name: str, coarsen: float, overrides: list[str]) -> int:
+    """Run one deck of the family with the gsph of this interpreter; its exit code."""
+    sets = [f"bodies.{k}.spacing={b['spacing'] * coarsen!r}" for k, b in enumerate(deck_of(name)["bodies"])] \
+        if coarsen != 1.0 else []
+    cmd = [sys.executable, "-m", "gsph_cli", "run", "--quiet", "--overwrite", "--out", str(out_dir(name, coarsen))]
+    for item in sets + overrides:
+        cmd += ["--set", item]
+    return subprocess.run(cmd + [str(ROOT / "decks" / f"{name}.toml")]).returncode
+
+
+def missing_runs(names: list[str], coarsen: float) -> list[str]:
+    return [n for n in names if not (out_dir(n, coarsen) / "summary.json").exists()
+            or not any(out_dir(n, coarsen).glob("snap_*.h5"))]
 
 
 def field_of(snap: dict, name: str) -> np.ndarray:
@@ -95,18 +121,75 @@ def impact_observables(folder: Path) -> dict:
     return row
 
 
-def main() -> None:
+def colour_scale(panels: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]) -> tuple[float, float, str]:
+    """(low, high, colour map) from the GSPH panels' values: their 1st to 99th percentiles,
+    made symmetric about zero (with a diverging map) when the values take both signs."""
+    pooled = np.concatenate([v for name, _, _, v in panels if "gsph" in name] or [v for _, _, _, v in panels])
+    lo, hi = np.percentile(pooled, [1, 99])
+    if lo < 0 < hi:
+        m = max(-lo, hi)
+        return -m, m, "RdBu_r"
+    return lo, hi, "viridis"
+
+
+def draw_panels(panels, label: str, png: Path):
+    """One panel per configuration, equal in size and aspect, on the same axes and colour scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gsph_cli.post.plot import draw_discs
+
+    lo, hi, cmap = colour_scale(panels)
+    xy_all = np.concatenate([x[:, :2] for _, x, _, _ in panels]) * 1e3
+    pad = max(dx.max() for _, _, dx, _ in panels) * 1e3
+    (x0, y0), (x1, y1) = xy_all.min(axis=0) - pad, xy_all.max(axis=0) + pad
+    width = 3.2 * (x1 - x0) / (y1 - y0) + 0.3
+    fig, axes = plt.subplots(1, len(panels), figsize=(max(2.5, width) * len(panels) + 1.5, 4.2),
+                             sharex=True, sharey=True, squeeze=False)
+    for ax, (name, x, dx, v) in zip(axes[0], panels):
+        discs = draw_discs(ax, x[:, :2] * 1e3, dx * 1e3, v, cmap=cmap)
+        discs.set_clim(lo, hi)
+        ax.set_title(name, fontsize=9)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x [mm]")
+    axes[0][0].set_ylabel("y [mm]")
+    fig.colorbar(discs, ax=axes[0].tolist(), label=label, shrink=0.85, extend="both")
+    fig.suptitle("colour scale: 1st-99th percentile of the GSPH panels; values beyond it are clipped", fontsize=8)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return axes[0]
+
+
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("family", choices=FAMILIES)
     ap.add_argument("--run", action="store_true", help="run the decks first")
+    ap.add_argument("--coarsen", type=float, default=1.0, metavar="F",
+                    help="with --run: every body's spacing times F (runs into out/compare/)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="with --run: a deck override for every run (repeatable)")
     args = ap.parse_args()
+    if not args.coarsen > 0:
+        ap.error(f"--coarsen must be > 0, got {args.coarsen}")
     names, field, label, scale = FAMILIES[args.family]
     if args.run:
-        for name in names:
-            subprocess.run(["gsph", "run", "--quiet", "--overwrite", str(ROOT / "decks" / f"{name}.toml")])
+        failed = [n for n in names if run_deck(n, args.coarsen, args.overrides) not in (0, 3)]  # 3: a result
+        if failed:
+            print(f"error: gsph run failed for {', '.join(failed)}", file=sys.stderr)
+            return 2
+    missing = missing_runs(names, args.coarsen)
+    if missing:
+        print(f"error: not run yet: {', '.join(missing)} (no run in {out_dir(missing[0], args.coarsen)}); run them "
+              f"with --run, or gsph run decks/{missing[0]}.toml", file=sys.stderr)
+        return 2
     rows, panels = [], []
     for name in names:
-        folder = out_dir(name)
+        folder = out_dir(name, args.coarsen)
         summary = json.loads((folder / "summary.json").read_text())
         snap = read_snapshot(sorted(folder.glob("snap_*.h5"))[-1])
         status = summary["status"] + (f" ({summary['diagnosis']['check']})" if summary.get("diagnosis") else "")
@@ -123,32 +206,17 @@ def main() -> None:
         else:
             row |= shear_viscosity(folder, tomllib.loads(snap["attrs"]["deck"]))
         rows.append(row)
-        panels.append((name, snap["positions"], field_of(snap, field) * scale))
+        f = snap["fields"]
+        panels.append((name, snap["positions"], np.sqrt(f["mass"] / f["density"]), field_of(snap, field) * scale))
     keys = list(dict.fromkeys(k for r in rows for k in r))
     print(" | ".join(keys))
     for r in rows:
         print(" | ".join(str(r.get(k, "")) for k in keys))
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed: no picture")
-        return
-    lo = min(np.percentile(v, 1) for _, _, v in panels)
-    hi = max(np.percentile(v, 99) for _, _, v in panels)
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 5), squeeze=False)
-    for ax, (name, x, v) in zip(axes[0], panels):
-        sc = ax.scatter(x[:, 0] * 1e3, x[:, 1] * 1e3, c=v, s=1.5, vmin=lo, vmax=hi, cmap="viridis")
-        ax.set_title(name, fontsize=9)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [mm]")
-    fig.colorbar(sc, ax=axes[0].tolist(), label=label, shrink=0.8)
     png = Path("out") / f"compare_{args.family}.png"
-    png.parent.mkdir(exist_ok=True)
-    fig.savefig(png, dpi=110, bbox_inches="tight")
+    draw_panels(panels, label, png)
     print(f"picture: {png}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

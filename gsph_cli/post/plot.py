@@ -41,6 +41,18 @@ def _section(snap: dict) -> tuple[np.ndarray, np.ndarray, tuple[str, str]]:
     return near, x[:, [0, 2]], ("x", "z")
 
 
+def draw_discs(ax, xy: np.ndarray, diameter: np.ndarray, values: np.ndarray, **style):
+    """Particles as discs of the given diameters (data units) coloured by values; returns the
+    collection, for a colour bar."""
+    from matplotlib.collections import EllipseCollection
+
+    discs = EllipseCollection(diameter, diameter, np.zeros_like(diameter), units="xy", offsets=xy,
+                              offset_transform=ax.transData, linewidths=0, **{"cmap": "viridis", **style})
+    discs.set_array(values)
+    ax.add_collection(discs)
+    return discs
+
+
 def plot_snapshot(run: Path, field: str = "pressure", time: float | None = None,
                   out: Path | None = None, dpi: int = 110) -> Path:
     """Draw the snapshot of `run` nearest to `time` (the last when None); return the PNG path."""
@@ -48,7 +60,6 @@ def plot_snapshot(run: Path, field: str = "pressure", time: float | None = None,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.collections import EllipseCollection
 
     snap = nearest_snapshot(run, time)
     values, label, units = field_values(snap, field)
@@ -74,10 +85,7 @@ def plot_snapshot(run: Path, field: str = "pressure", time: float | None = None,
         width, height = hi - lo
         fig_h = 7.0
         fig, ax = plt.subplots(figsize=(min(12.0, max(3.5, fig_h * width / height + 1.5)), fig_h))
-        discs = EllipseCollection(dx, dx, np.zeros_like(dx), units="xy", offsets=xy,
-                                  offset_transform=ax.transData, cmap="viridis", linewidths=0)
-        discs.set_array(v)
-        ax.add_collection(discs)
+        discs = draw_discs(ax, xy, dx, v)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
