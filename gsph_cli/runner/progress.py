@@ -8,7 +8,8 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn
+from rich.progress import BarColumn, Progress, TextColumn
+from rich.table import Column
 from rich.table import Table
 
 from gsph_cli import __version__
@@ -165,12 +166,14 @@ class RunProgress:
         else:
             self.log.say(f"stepping from t = {sim.t:.6g} s; a line every {_LINE_INTERVAL:g} s")
         if self.live:
+            # one text column, the least needed last: a narrow terminal cuts the end off
             self.bar = Progress(
-                TextColumn("[bold]{task.description}"), BarColumn(), TaskProgressColumn(),
-                TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
-                TextColumn("step {task.fields[step]}"), TextColumn("dt {task.fields[dt]:.3g} s"),
-                TextColumn("{task.fields[rate]:.3g} particle-steps/s"),
-                TextColumn("elapsed {task.fields[elapsed]}"), TextColumn("ETA {task.fields[eta]}"),
+                BarColumn(bar_width=16, table_column=Column(min_width=16, no_wrap=True)),
+                TextColumn("{task.percentage:3.0f}%  t {task.completed:.4g}/{task.total:.4g} s  "
+                           "elapsed {task.fields[elapsed]}  "
+                           "ETA {task.fields[eta]}  step {task.fields[step]}  dt {task.fields[dt]:.3g} s  "
+                           "{task.fields[rate]:.3g} particle-steps/s",
+                           table_column=Column(no_wrap=True, overflow="ellipsis")),
                 console=self.log.console, transient=False)
             self.task = self.bar.add_task(sim.case.name, total=sim.case.t_end, completed=sim.t, step=sim.steps,
                                           dt=0.0, rate=0.0, elapsed="0:00", eta="?")
