@@ -92,3 +92,21 @@ def test_a_runs_own_deck_repeats_it_beside_it(run_dir, capsys):
     # and explicitly into the folder the deck sits in: refused, nothing touched
     assert main(["run", "--quiet", "--out", str(out), "--overwrite", str(out / "deck.toml")]) == 2
     assert "where the run would write its resolved deck" in capsys.readouterr().err
+
+
+def test_live_bar_shows_percentage_elapsed_and_eta(tmp_path):
+    import io
+
+    screen = io.StringIO()
+    console = Console(file=screen, force_terminal=True, width=150)
+    p = RunProgress(RunLog(console, console), live=True)
+    sim = SimpleNamespace(t=0.0, dt=0.01, steps=0, first_step=0, case=SimpleNamespace(t_end=1.0, name="bar"),
+                          particles=SimpleNamespace(n=100))
+    p.start(sim)
+    for k in range(1, 30):
+        sim.t, sim.steps = 0.01 * k, k
+        time.sleep(0.01)
+        p.update(sim)
+    p.stop()
+    shown = screen.getvalue()
+    assert re.search(r" [1-9]\d%  t 0\.\d+/1 s  elapsed 0:00  ETA 0:0\d", shown), shown
