@@ -1,10 +1,13 @@
 """Probes and observables over time: observables.csv beside history.csv."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from gsph_cli.cli import main
 
+REPO = Path(__file__).resolve().parents[1]
 BAR = ["--set", "bodies.0.spacing=1e-3", "--set", "case.t_end=6e-6", "--set", "output.every=3e-6"]
 MONITOR = """
 [[probes]]
@@ -25,8 +28,7 @@ names = ["bar_length", "face_radius", "wall_force", "max_pressure"]
 def bar_rows(tmp_path_factory):
     folder = tmp_path_factory.mktemp("monitor")
     deck = folder / "bar.toml"
-    assert main(["init", "taylor_bar_2d", "--out", str(deck)]) == 0
-    deck.write_text(deck.read_text() + MONITOR)
+    deck.write_text((REPO / "decks" / "taylor_bar_gsph.toml").read_text() + MONITOR)
     assert main(["run", "--quiet", "--out", str(folder / "run"), *BAR, str(deck)]) == 0
     rows = np.genfromtxt(folder / "run" / "observables.csv", delimiter=",", names=True)
     history = np.genfromtxt(folder / "run" / "history.csv", delimiter=",", names=True)
