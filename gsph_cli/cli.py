@@ -287,6 +287,7 @@ def _finish(sim, args, out_dir: Path, threads: int, log) -> int:
         "stage_seconds": result.stages,
         "peak_memory_bytes": peak_memory_bytes(),
         "conservation": result.conservation,
+        "energy_budget": result.energy_budget,
         "diagnosis": result.diagnosis,
         "files": files,
     }
