@@ -51,6 +51,7 @@ if "--check" in sys.argv:
     sys.exit(0)
 
 view = GetActiveViewOrCreate("RenderView")
+view.ViewSize = [1000, 800]
 scene = GetAnimationScene()
 scene.UpdateAnimationUsingDataTimeSteps()
 scene.AnimationTime = times[-1]
@@ -64,14 +65,22 @@ lut = GetColorTransferFunction(FIELD)
 bar = GetScalarBar(lut, view)
 bar.Title = TITLE
 bar.ComponentTitle = ""
+bar.WindowLocation = "Any Location"  # at the right edge, clear of the particles
+bar.Position = [0.84, 0.1]
+bar.ScalarBarLength = 0.8
+bar.TitleFontSize = 16
+bar.LabelFontSize = 14
+bar.RangeLabelFormat = "%-#.3g"
 display.SetScalarBarVisibility(view, True)
 clock = Show(AnnotateTime(Format="t = {{time:.4g}} s"), view)
+clock.FontSize = 16
 if DIMENSION < 3:
     view.InteractionMode = "2D"
 view.ResetCamera()
+view.CameraParallelScale *= 1.15  # room for the time and the colour bar
 Render(view)
 if "--screenshot" in sys.argv:
-    SaveScreenshot(sys.argv[sys.argv.index("--screenshot") + 1], view, ImageResolution=[1000, 800])
+    SaveScreenshot(sys.argv[sys.argv.index("--screenshot") + 1], view)
 '''
 
 

@@ -103,9 +103,15 @@ def header_lines(case, deck_path: Path, particles: int, threads: int, out_dir: P
         f"{'y' if len(case.body_names) == 1 else 'ies'}, t_end = {case.t_end:g} s",
         f"  stages: {'; '.join(stages)}" + (f"; {', '.join(bounds)}" if bounds else ""),
         f"  threads: {threads}",
-        f"  output: {out_dir}/ ({', '.join(o['formats'])}, every {o['every']:g} s"
-        + (f" or {o['every_steps']} steps" if o["every_steps"] else "") + ")",
+        f"  output: {out_dir}/ ({', '.join(o['formats'])}; {_cadence(o)})",
     ]
+
+
+def _cadence(o: dict) -> str:
+    """When snapshots are written, in words."""
+    parts = ([f"every {o['every']:g} s"] if o["every"] else []) + \
+        ([f"every {o['every_steps']} steps"] if o["every_steps"] else [])
+    return " and ".join(parts + ["at the start and the end"])
 
 
 class RecentRate:
