@@ -29,13 +29,15 @@ def _m4_shape(q: np.ndarray) -> np.ndarray:
     return np.where(q < 1.0, 1.0 - 1.5 * q**2 + 0.75 * q**3, 0.25 * np.clip(2.0 - q, 0.0, None) ** 3)
 
 
-def probe_weights(p, point: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(indices, weights summing to 1) of the particles covering `point`, or None."""
+def probe_weights(p, point: np.ndarray, rz: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+    """(indices, weights summing to 1) of the particles covering `point`, or None. In rz the
+    masses are per radian, so a particle's area in the meridian plane is m / (rho r)."""
     q = np.sqrt(np.sum((p.x - point) ** 2, axis=1)) / p.h
     near = np.flatnonzero(q < 2.0)
     if near.size == 0:
         return None
-    w = _m4_shape(q[near]) / p.h[near] ** p.dimension * p.m[near] / p.rho[near]
+    volume = p.m[near] / p.rho[near] / (np.abs(p.x[near, 0]) if rz else 1.0)
+    w = _m4_shape(q[near]) / p.h[near] ** p.dimension * volume
     total = w.sum()
     return (near, w / total) if total > 0 else None
 
@@ -45,6 +47,7 @@ class Monitor:
 
     def __init__(self, deck: dict, body_names: tuple[str, ...], rows=None):
         self.dim = deck["case"]["dimension"]
+        self.rz = deck["case"].get("geometry") == "rz"
         self.probes = [(pr["name"], np.array(pr["point"], float), pr["fields"]) for pr in deck["probes"]]
         self.names = deck["observables"]["names"]
         self.every = deck["observables"]["every_steps"]
@@ -73,7 +76,7 @@ class Monitor:
             return
         row = [t, step]
         for _, point, fields in self.probes:
-            found = probe_weights(p, point)
+            found = probe_weights(p, point, self.rz)
             for f in fields:
                 data = getattr(p, _ATTRIBUTE[f])
                 width = self.dim if f == "velocity" else 1
@@ -100,7 +103,7 @@ class Monitor:
         if obs == "bar_length":
             return float(np.ptp(x[:, self.dim - 1]) + dx)
         if obs in ("face_width", "face_radius"):
-            width = face_extent(x, self.dim, dx)
+            width = face_extent(x, self.dim, dx, self.rz)
             return width if obs == "face_width" else 0.5 * width
         if obs == "kinetic_energy":
             return 0.5 * float(np.sum(p.m[mine] * np.sum(p.v[mine] ** 2, axis=1)))

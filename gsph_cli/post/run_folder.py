@@ -74,7 +74,11 @@ def field_values(snap: dict, spec: str) -> tuple[np.ndarray, str, str]:
 
 
 def particle_spacing(snap: dict) -> np.ndarray:
-    """Each particle's current spacing, (m / rho)^(1/d)."""
-    d = snap["deck"]["case"]["dimension"]
+    """Each particle's current spacing, (m / rho)^(1/d); in rz, where masses are per radian,
+    (m / (rho r))^(1/2)."""
+    case = snap["deck"]["case"]
     f = snap["fields"]
-    return (f["mass"] / f["density"]) ** (1.0 / d)
+    volume = f["mass"] / f["density"]
+    if case.get("geometry") == "rz":
+        volume = volume / np.maximum(np.abs(snap["positions"][:, 0]), 1e-300)
+    return volume ** (1.0 / case["dimension"])

@@ -83,7 +83,8 @@ class RunLog:
 def header_lines(case, deck_path: Path, particles: int, threads: int, out_dir: Path) -> list[str]:
     """What is about to run, in a few lines."""
     s, d = case.deck["scheme"], case.dimension
-    geometry = {1: "1D", 2: "2D plane strain", 3: "3D"}[d]
+    geometry = "2D axisymmetric (r, z)" if case.deck["case"].get("geometry") == "rz" else \
+        {1: "1D", 2: "2D plane strain", 3: "3D"}[d]
     if s["kind"] == "avsph":
         hydro = f"AVSPH (alpha {s['av_alpha']:g}, beta {s['av_beta']:g}), kernel {s['kernel']}"
     else:
