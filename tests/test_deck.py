@@ -9,6 +9,7 @@ import sys
 import numpy as np
 import pytest
 
+from gsph_cli.case import build_case
 from gsph_cli.cli import main
 from gsph_cli.deck import DeckError, load_deck, resolve, resolved_deck_text
 from gsph_cli.deck.validate import parse_toml
@@ -270,7 +271,6 @@ def test_carve_replaces_what_earlier_bodies_hold_inside(tmp_path):
         'shape = { kind = "sphere", centre = [5e-4, 5e-4], radius = 2e-4 }\ncarve = true\nvelocity = [1.0, 0.0]')
     path = tmp_path / "carve.toml"
     path.write_text(text)
-    from gsph_cli.case import build_case
 
     p = build_case(load_deck(path)).initial_particles()
     assert p.n == 100  # the 12 disc particles replaced the 12 box particles inside the disc

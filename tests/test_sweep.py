@@ -422,3 +422,19 @@ def test_a_killed_sweep_takes_its_points_with_it(tmp_path):
         time.sleep(0.1)
     summary = json.loads((tmp_path / "runs" / "base" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["exit_code"] == 143
+
+
+def test_default_recommendation_and_target_lines(sweep_file, capsys, monkeypatch):
+    """Without --target-error the report names the cheapest points within 0.01 and 0.001 (or
+    estimates them), and the sweep PNG draws those targets."""
+    import matplotlib.axes
+
+    drawn = []
+    real = matplotlib.axes.Axes.axhline
+    monkeypatch.setattr(matplotlib.axes.Axes, "axhline",
+                        lambda self, y=0, *a, **k: drawn.append(y) or real(self, y, *a, **k))
+    assert run_tiny(sweep_file) == 0
+    out = capsys.readouterr().out
+    assert "without --target-error, the cheapest points for L1_rho <= 0.01 and <= 0.001" in out
+    assert "L1_rho <= 0.01" in out and "L1_rho <= 0.001" in out
+    assert sorted(set(drawn)) == [0.001, 0.01]

@@ -198,7 +198,8 @@ class SnapshotSeries:
 
     def __init__(self, out_dir: Path, formats: Iterable[str],
                  attrs: dict[str, str | int | float], append: bool = False,
-                 claim=None, index_seconds: float = 0.0, clear: bool = True, owned=None):
+                 claim=None, index_seconds: float = 0.0, clear: bool = True, owned=None,
+                 hdf5_compression: str | None = None, vtu_compression: bool = False):
         """formats: any of "hdf5", "xdmf", "vtu" ("xdmf" requires "hdf5").
 
         attrs are stored on every HDF5 snapshot.  append=False starts a new
@@ -224,6 +225,7 @@ class SnapshotSeries:
         self.formats = _normalize_formats(formats)
         self.attrs = _check_attrs(attrs)
         self.append = bool(append)
+        self.hdf5_compression, self.vtu_compression = hdf5_compression, vtu_compression
         check_writable(self.out_dir)
         remove_stale_temps(self.out_dir, _OWNED_RE)
         self._h5: list[SnapshotInfo] = []
@@ -325,9 +327,11 @@ class SnapshotSeries:
 
     # ------------------------------------------------------------------ write
     def write(self, *, step: int, time: float, dt: float, positions: np.ndarray,
-              fields: list[Field]) -> list[Path]:
-        """Write one snapshot in every format, then the index files (at most every
-        ``index_seconds``; flush() writes them whatever the time).
+              fields: list[Field], vtu: bool = True) -> list[Path]:
+        """Write one snapshot in every format (the VTU only if ``vtu``), then the
+        index files (at most every ``index_seconds``; flush() writes them whatever
+        the time).  The PVD names only VTUs that exist, the XDMF only complete
+        HDF5 files.
 
         positions (N, d) with d in 1..3 (padded to 3 components with zeros).
         Returns the snapshot files written.
@@ -359,15 +363,16 @@ class SnapshotSeries:
                 data_temps.append((tmp, current))
                 infos = _hdf5.write_hdf5(tmp, index=index, time=time, step=step, dt=dt,
                                          positions=pos, fields=flds, attrs=self.attrs,
-                                         durable=DURABLE)
+                                         durable=DURABLE, compression=self.hdf5_compression)
                 h5_new = SnapshotInfo(index, current, time, n, infos)
-            if "vtu" in self.formats:
+            vtu = vtu and "vtu" in self.formats
+            if vtu:
                 current = self.out_dir / f"{stem}.vtu"
                 self._claim(current)
                 tmp = temp_path(current)
                 data_temps.append((tmp, current))
                 open_exclusive(tmp).close()  # meshio then writes into our own file, not a link
-                _vtk.write_vtu(tmp, pos, flds)
+                _vtk.write_vtu(tmp, pos, flds, self.vtu_compression)
                 if DURABLE:
                     fsync_path(tmp)
                 vtu_new = _VtuEntry(index, time, current)

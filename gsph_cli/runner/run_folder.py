@@ -19,12 +19,12 @@ from gsph_cli.output.errors import describe
 
 MANIFEST = "gsph_run.txt"
 # The sweep's own files beside a point's run (its log and result): not the run's, not foreign.
-SWEEP_FILES = ("run.log", "point.json")
+SWEEP_FILES = ("point.log", "point.json")
 _HEADER = "# gsph run {run_id}: the files this run wrote, one a line (gsph run --overwrite deletes exactly these)\n"
 _HEADER_RE = re.compile(r"# gsph run ([0-9a-f]{32})\b")
 # The names a run writes under, whose temporaries (.NAME.<pid>.tmp) a new holder of the lock removes.
 _OWNED_RE = re.compile(r"snap_\d{5,}\.(?:h5|vtu)|series\.(?:xdmf|pvd)|deck\.toml|history\.csv|summary\.json"
-                       r"|failed_state\.h5|gsph_run\.txt|gsph-write-test")
+                       r"|failed_state\.h5|observables\.csv|run\.log|gsph_run\.txt|gsph-write-test")
 _TEMP_RE = re.compile(r"\.(.+)\.\d+\.tmp")
 
 
