@@ -22,6 +22,11 @@ from gsph_cli.runner.signals import Interrupted, SignalGuard
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_OUTPUT = 4
+POST_COMMANDS = ("plot", "view", "init")  # gsph_cli.post.commands
+
+# `gsph run out/sod/deck.toml` (a run's resolved deck, whose output.dir is the folder it sits
+# in) repeats the run into this sub-folder, leaving the run it came from untouched.
+RERUN_FOLDER = "rerun"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -62,6 +67,8 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--target-error", type=float, default=None, metavar="E",
                        help="print the cheapest configuration whose error metric is at most E")
     sweep.add_argument("--list", action="store_true", help="list the points and their overrides; run nothing")
+    from gsph_cli.post.commands import add_post_commands
+    add_post_commands(sub)
     return ap
 
 
@@ -78,6 +85,9 @@ def main(argv=None) -> int:
             return EXIT_OK
         if args.command == "sweep":
             return _sweep(args, err)
+        if args.command in POST_COMMANDS:
+            from gsph_cli.post.commands import run_post_command
+            return run_post_command(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
             return _check(deck, args.deck, err)
@@ -244,6 +254,8 @@ def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
             return EXIT_BAD_INPUT
         restart, run_id = loaded
     out_dir = args.out if args.out is not None else args.restart.parent if restart else case.output.dir
+    if restart is None and args.out is None and _same_file(out_dir / "deck.toml", args.deck):
+        out_dir = out_dir / RERUN_FOLDER  # a run's own deck.toml repeats the run beside it
     if restart is None and _same_file(out_dir / "deck.toml", args.deck):
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
@@ -267,36 +279,57 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def _simulate(case, particles, restart, folder, args, err: Console, guard: SignalGuard) -> int:
     from gsph_cli.output import OutputError
-    from gsph_cli.output.atomic import write_text_atomic
-    from gsph_cli.runner.progress import LineProgress, RichProgress, summary_table
-    from gsph_cli.runner.simulation import Simulation
+    from gsph_cli.runner.progress import LOG_NAME, RunLog
 
     console = Console(highlight=False, soft_wrap=True, markup=False)
-    progress = None if args.quiet else (RichProgress(console) if console.is_terminal else LineProgress(console))
+    log = RunLog(console, err, quiet=args.quiet)
+    try:
+        folder.claim(folder.path / LOG_NAME)
+        log.open(folder.path, append=restart is not None)
+    except OutputError as exc:
+        err.print(f"error: writing output failed: {exc}")
+        return EXIT_OUTPUT
+    try:
+        return _finish(case, particles, restart, folder, args, guard, log, console)
+    finally:
+        log.close()
+
+
+def _finish(case, particles, restart, folder, args, guard: SignalGuard, log, console: Console) -> int:
+    """Step the simulation (telling what runs, then how it goes), write the summary and
+    tell how it ended; everything said also goes to run.log."""
+    from gsph_cli.output import OutputError
+    from gsph_cli.output.atomic import write_text_atomic
+    from gsph_cli.runner.progress import RunProgress, header_lines, summary_table
+    from gsph_cli.runner.simulation import Simulation
+
+    threads = _default_threads(args, particles.n)
+    for line in header_lines(case, args.deck, particles.n, threads, folder.path):
+        log.say(line)
+    progress = RunProgress(log, live=console.is_terminal)
     try:
         with guard.interruptible():  # building the neighbour search can be a cold compile
             sim = Simulation(case, folder.path, progress, restart, run_folder=folder, signals=guard,
                              particles=particles)
     except Interrupted:
         sim = None
-    threads = _default_threads(args, particles.n)
     result = sim.run() if sim is not None else None
-    summary = _summary(case, args, result, threads, restart, guard)
+    summary = _summary(case, args, result, threads, restart, guard, folder.path)
     try:
         folder.claim(folder.path / "summary.json")
         write_text_atomic(folder.path / "summary.json", json.dumps(summary, indent=2) + "\n")
     except OutputError as exc:
-        err.print(f"error: writing output failed: {exc}")
+        log.error(f"error: writing output failed: {exc}")
         return EXIT_OUTPUT
     if result is not None and result.output_error is not None:
-        err.print(f"error: writing output failed: {result.output_error}")
+        log.error(f"error: writing output failed: {result.output_error}")
     elif result is not None and result.diagnosis is not None:
-        _report_instability(result.diagnosis, err)
+        _report_instability(result.diagnosis, log)
     elif summary["status"] == "interrupted":
-        err.print(f"interrupted at t = {summary['time']:.6g} s (step {summary['steps']}); " + _how_to_go_on(
+        log.error(f"interrupted at t = {summary['time']:.6g} s (step {summary['steps']}); " + _how_to_go_on(
             result, args, folder.path))
-    if not args.quiet and result is not None:
-        console.print(summary_table(result, folder.path))
+    if result is not None:
+        log.table(summary_table(result, folder.path, len(summary["files"])))
     return summary["exit_code"]
 
 
@@ -309,14 +342,19 @@ def _how_to_go_on(result, args, out_dir: Path) -> str:
     return f"the state is saved: continue with --restart {snapshot}"
 
 
-def _summary(case, args, result, threads: int, restart, guard: SignalGuard) -> dict:
-    """summary.json; a run interrupted before its first step has no result but a summary."""
+def _summary(case, args, result, threads: int, restart, guard: SignalGuard, out_dir: Path) -> dict:
+    """summary.json; a run interrupted before its first step has no result but a summary.
+    Its files: those the run wrote, then run.log, the manifest and summary.json itself."""
+    from gsph_cli.runner.progress import LOG_NAME
+    from gsph_cli.runner.run_folder import MANIFEST
+
     base = {"gsph_version": __version__, "case": case.name, "t_end": case.t_end,
             "restarted_from": str(args.restart) if args.restart else None, "threads": threads,
             "peak_memory_bytes": peak_memory_bytes()}
+    own = [str(out_dir / name) for name in (LOG_NAME, MANIFEST, "summary.json")]
     if result is None:
         return base | {"status": "interrupted", "exit_code": guard.exit_code, "steps": restart.step if restart else 0,
-                       "time": restart.time if restart else 0.0, "files": []}
+                       "time": restart.time if restart else 0.0, "files": own}
     return base | {
         "status": result.status,
         # a signal during the final write still says the run was interrupted (the state is complete)
@@ -332,7 +370,7 @@ def _summary(case, args, result, threads: int, restart, guard: SignalGuard) -> d
         "energy_budget": result.energy_budget,
         "diagnosis": result.diagnosis,
         "error": result.output_error,
-        "files": result.files,
+        "files": result.files + own,
     }
 
 
@@ -344,14 +382,14 @@ def peak_memory_bytes() -> int:
     return int(peak if sys.platform == "darwin" else peak * 1024)  # bytes on macOS, KiB elsewhere
 
 
-def _report_instability(d: dict, err: Console) -> None:
-    err.print(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s): "
+def _report_instability(d: dict, log) -> None:
+    log.error(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s): "
               f"{d['check']}; {d['particles_failing']} particle(s)")
     for q in d["particles"]:
-        err.print(f"  particle {q['particle_id']} ({q['body']}): x = {q['position']}, v = {q['velocity']}, "
+        log.error(f"  particle {q['particle_id']} ({q['body']}): x = {q['position']}, v = {q['velocity']}, "
                   f"rho = {q['density']:.6g}, P = {q['pressure']:.6g}, e = {q['internal_energy']:.6g}, "
                   f"h = {q['smoothing_length']:.6g}")
-    err.print(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
+    log.error(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
               f"last snapshot; the failed state is in failed_state.h5")
 
 

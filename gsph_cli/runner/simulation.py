@@ -14,6 +14,8 @@ import numpy as np
 
 from gsph_cli import __version__
 from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
+from gsph_cli.analysis.monitor import CSV_NAME as MONITOR_CSV
+from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
 from gsph_cli.core.state import Particles
@@ -27,8 +29,12 @@ from gsph_cli.output.hdf5 import write_hdf5
 from gsph_cli.runner.signals import EXIT_SIGNAL, Interrupted, SignalGuard
 
 # A step that would leave less than this fraction of dt before an output time or
-# t_end is stretched to land on it, so no sliver steps are taken.
+# t_end is stretched to land on it; one that would leave less than a whole dt is
+# shortened to half the remainder, so no sliver steps are taken.
 _LANDING_SLACK = 1e-6
+# An output time within this fraction of t_end is t_end: k * every rounds to just
+# below t_end (20 * 2e-6 = 3.9999999999999996e-05), which would give two final frames.
+_END_TOLERANCE = 1e-9
 
 EXIT_UNSTABLE = 3
 EXIT_OUTPUT = 4
@@ -112,11 +118,25 @@ def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Fiel
     ]
 
 
-def next_output_time(t: float, every: float) -> float:
-    """The first multiple of `every` after t (inf when time cadence is off)."""
+def next_output_time(t: float, every: float, t_end: float = np.inf) -> float:
+    """The first multiple of `every` after t (inf when time cadence is off), or t_end
+    when that multiple is t_end up to round-off."""
     if every <= 0:
         return np.inf
-    return (np.floor(t / every * (1.0 + 1e-12)) + 1.0) * every
+    due = (np.floor(t / every * (1.0 + 1e-12)) + 1.0) * every
+    return t_end if abs(due - t_end) <= _END_TOLERANCE * t_end else due
+
+
+def landing_step(t: float, dt: float, target: float) -> float:
+    """dt adjusted so the steps meet `target` exactly without a sliver step before it:
+    stretched by at most _LANDING_SLACK to land on it, or, when less than two steps
+    remain, shortened to half of what remains."""
+    remaining = target - t
+    if dt * (1.0 + _LANDING_SLACK) >= remaining:
+        return remaining
+    if dt < remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
 
 
 class History:
@@ -220,7 +240,7 @@ class Simulation:
         guard, else run() installs its own; particles: the initial state if already built."""
         self.case = case
         self.out_dir = Path(out_dir) if out_dir is not None else None
-        self.progress = progress  # object with start(sim), update(sim), stop(); or None
+        self.progress = progress  # a runner.progress.RunProgress, or None
         self.wall = {"setup": 0.0, "jit_compile": 0.0, "stepping": 0.0, "output": 0.0}
         t0 = time.perf_counter()
         self.restart = restart
@@ -239,6 +259,10 @@ class Simulation:
         shear = case.materials.shear_modulus
         self.history = History.read(self.out_dir / "history.csv", self.steps, shear) if restart and self.out_dir \
             else History(shear)
+        self.monitor = None
+        if Monitor.wanted(case.deck):
+            rows = Monitor.read_rows(self.out_dir / MONITOR_CSV, self.steps) if restart and self.out_dir else None
+            self.monitor = Monitor(case.deck, case.body_names, rows)
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.rejected_steps = 0
@@ -263,9 +287,11 @@ class Simulation:
     def _open_series(self) -> None:
         if self.out_dir is None:
             return
-        deck_text = resolved_deck_text(self.case.deck)
+        # output.dir as this run used it (--out included), so the resolved deck names its folder
+        deck_text = resolved_deck_text({**self.case.deck, "output": {**self.case.deck["output"],
+                                                                     "dir": str(self.out_dir)}})
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        for name in ("deck.toml", "history.csv"):
+        for name in ("deck.toml", "history.csv") + ((MONITOR_CSV,) if self.monitor is not None else ()):
             self._claim(self.out_dir / name)
         write_text_atomic(self.out_dir / "deck.toml", deck_text)
         self.history.start(self.out_dir / "history.csv")
@@ -273,19 +299,28 @@ class Simulation:
                       "units": "SI (m, kg, s, Pa, J/kg)", "initial_totals": self.initial.to_json()}
         if self.run_folder is not None:
             self.attrs["run_id"] = self.run_folder.run_id
-        self.series = SnapshotSeries(self.out_dir, self.case.output.formats, attrs=self.attrs,
+        o = self.case.output
+        self.series = SnapshotSeries(self.out_dir, o.formats, attrs=self.attrs,
                                      append=self.restart is not None, claim=self._claim,
                                      index_seconds=INDEX_SECONDS, clear=self.run_folder is None,
-                                     owned=self.run_folder.names if self.run_folder is not None else None)
+                                     owned=self.run_folder.names if self.run_folder is not None else None,
+                                     hdf5_compression=o.hdf5_compression, vtu_compression=o.vtu_compression)
 
-    def _write(self) -> None:
+    def _write(self, final: bool = False) -> None:
         if self.series is None or self._written_step == self.steps:
             return
         self._written_step = self.steps
         t0 = time.perf_counter()
+        o = self.case.output
         positions, fields = snapshot_fields(self.particles, self.case.materials.any_strength)
+        if o.precision == "float32":
+            fields = [Field(f.name, f.data.astype(np.float32), f.units) if f.data.dtype == np.float64 else f
+                      for f in fields]
         self.history.append(self.out_dir / "history.csv")  # first: it must reach every snapshot's step
-        self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields)
+        if self.monitor is not None:  # likewise (a restart keeps its rows up to the snapshot's step)
+            write_text_atomic(self.out_dir / MONITOR_CSV, self.monitor.csv())
+        self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields,
+                          vtu=final or self.series.next_index % o.vtu_every == 0)
         self.wall["output"] += time.perf_counter() - t0
 
     def _scan(self, p: Particles | None = None) -> tuple[int, int]:
@@ -395,7 +430,13 @@ class Simulation:
         """Compile and probe the first step's rates; None if a signal came meanwhile."""
         try:
             with guard.interruptible():  # a cold compile can take a minute: stop at once
-                self._warm_up()
+                if self.progress:
+                    self.progress.begin_compile()
+                try:
+                    self._warm_up()
+                finally:  # (an interrupted compile says nothing more)
+                    if self.progress:
+                        self.progress.end_compile(self.wall["jit_compile"])
                 return self._probe_rate_bound()
         except Interrupted:
             return None
@@ -404,13 +445,15 @@ class Simulation:
         case = self.case
         self._open_series()
         rate_bound = self._start_up(guard)
+        if self.monitor is not None:
+            self.monitor.record(self.t, self.steps, self.particles)
         if self.restart is None:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
         if rate_bound is None:
             return self._result("interrupted", guard.exit_code, None)
         every, every_steps = case.output.every, case.output.every_steps
-        next_time = next_output_time(self.t, every)
+        next_time = next_output_time(self.t, every, case.t_end)
         dt0 = self._time_step(rate_bound)
         dt_floor = case.dt_min_fraction * dt0
         if self.progress:
@@ -423,10 +466,8 @@ class Simulation:
                 if guard.received is not None:
                     status, code = "interrupted", EXIT_SIGNAL[guard.received]
                     break
-                dt = self._time_step(rate_bound)
                 target = min(case.t_end, next_time)
-                if self.t + dt * (1.0 + _LANDING_SLACK) >= target:
-                    dt = target - self.t
+                dt = landing_step(self.t, self._time_step(rate_bound), target)
                 if not (dt > 0.0 and (dt >= dt_floor or target - self.t < dt_floor)):  # also a NaN dt
                     status, code = "unstable", EXIT_UNSTABLE
                     diagnosis = self._diagnose(TIME_STEP, -1, dt, dt0)
@@ -455,9 +496,11 @@ class Simulation:
                 if self.steps % REORDER_EVERY == 0:  # a restart from this step's snapshot resumes in this order
                     self.stepper.reorder()
                 self.history.record(self.t, self.steps, dt, self.particles)
+                if self.monitor is not None:
+                    self.monitor.record(self.t, self.steps, self.particles)
                 at_time = self.t >= next_time
                 if at_time:
-                    next_time = next_output_time(self.t, every)
+                    next_time = next_output_time(self.t, every, case.t_end)
                 if (at_time or (every_steps and self.steps % every_steps == 0)) and self.t < case.t_end:
                     self._write()
                 if self.progress:
@@ -466,7 +509,9 @@ class Simulation:
             self.wall["stepping"] = time.perf_counter() - t_run - (self.wall["output"] - output_before)
             if self.progress:
                 self.progress.stop()
-        self._write()  # the final state: t_end, the last good state, or where the signal stopped us
+        if self.monitor is not None:
+            self.monitor.record(self.t, self.steps, self.particles, final=True)
+        self._write(final=True)  # the final state: t_end, the last good state, or where the signal stopped us
         if self.series is not None:
             self.series.flush()
         return self._result(status, code, diagnosis)
@@ -486,9 +531,16 @@ class Simulation:
         wall["total"] = sum(wall.values())
         return RunResult(status, code, self.steps, self.t, self.particles.n, wall,
                          dict(self.stepper.times.seconds), conservation,
-                         [str(f) for f in self.series.files] if self.series else [], diagnosis,
+                         self._files_written(), diagnosis,
                          steps_taken=self.steps - self.first_step, rejected_steps=self.rejected_steps,
                          energy_budget=self.history.budget(), output_error=self.output_error)
+
+
+    def _files_written(self) -> list[str]:
+        if self.series is None:
+            return []
+        extra = ("deck.toml", "history.csv") + ((MONITOR_CSV,) if self.monitor is not None else ())
+        return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in extra]
 
 
 def _subset(p: Particles, k: int) -> Particles:
