@@ -12,6 +12,9 @@ centre-to-centre values (max - min of z; largest radius within a spacing of the 
 printed beside them.
 
     python tools/copper_taylor.py [--out out/copper_taylor] [--only rz] [--threads 1]
+
+On one thread of the 2-core development machine: the (r, z) rows take about 30 minutes (most
+of it the 0.1 mm point), each 3D row 5-12 minutes.
 """
 
 import argparse
