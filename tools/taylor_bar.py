@@ -37,8 +37,9 @@ def observables(out_dir: Path) -> dict:
     dim = deck["case"]["dimension"]
     spacing = deck["bodies"][0]["spacing"]
     up = dim - 1  # the bar axis: y in 2D, z in 3D
-    x0, x = first["positions"], last["positions"]
-    radius = 0.5 if dim == 3 else 1.0  # 3D reports the face radius
+    x = last["positions"]
+    rz = deck["case"].get("geometry") == "rz"
+    radius = 0.5 if dim == 3 or rz else 1.0  # 3D and rz report the face radius
     history = out_dir / "history.csv"
     if history.exists():  # every step
         rows = np.genfromtxt(history, delimiter=",", names=True)
@@ -55,7 +56,7 @@ def observables(out_dir: Path) -> dict:
         "lift_off": float(x[:, up].min() - 0.5 * spacing),
         "face": radius * face_width(first, last, deck),
         "face0": radius * initial_face_width(first, last, deck),
-        "face_kind": "width" if dim == 2 else "radius",
+        "face_kind": "width" if dim == 2 and not rz else "radius",
         "peaks": peaks,
         "summary": summary,
         "symmetry": symmetry_planes(deck),

@@ -564,4 +564,4 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
     _check_monitor(deck, r)
     if deck["output"]["hdf5_compression"] == "lzf" and "xdmf" in formats:
         r.fail(("output", "hdf5_compression"), 'ParaView cannot read lzf through the XDMF; use "gzip", or drop '
-                                               f'"xdmf" from output.formats, got "lzf"')
+                                               '"xdmf" from output.formats, got "lzf"')
