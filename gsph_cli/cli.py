@@ -143,11 +143,63 @@ def _check(deck: dict, deck_path: Path, err: Console) -> int:
         return EXIT_BAD_INPUT
     console = Console(highlight=False, soft_wrap=True, markup=False)
     console.print(f"deck OK: case {case.name!r}, {case.dimension}D, t_end = {case.t_end:g} s")
+    for line in _describe(case, deck):
+        console.print(f"  {line}")
     for b, name in enumerate(case.body_names):
         console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
-    console.print(f"  {p.n} particles; first dt {dt:.3g} s, so about {case.t_end / dt:.0f} steps "
-                  f"(more if the flow speeds up); output to {case.output.dir}")
+    steps, seconds = _trial_estimate(deck, dt)
+    console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {steps:.3g} steps and {seconds:.2g} s of "
+                  f"stepping on this machine (from {TRIAL_STEPS} trial steps: their last dt and their cost "
+                  f"once compiled); output to {case.output.dir}")
     return EXIT_OK
+
+
+def _describe(case, deck: dict) -> list[str]:
+    """What the case models: geometry, method and stages, materials, boundaries."""
+    s = deck["scheme"]
+    geometry = "axisymmetric (r, z)" if deck["case"]["geometry"] == "rz" else f"{case.dimension}D cartesian"
+    if case.method == "avsph":
+        method = f"AVSPH (alpha, beta) = {case.av}"
+    else:
+        method = (f"GSPH, {s['riemann']} Riemann solver, reconstruction {s['reconstruction']}, "
+                  f"time integration {s['time_integration']}")
+    strength = case.materials.any_strength
+    stages = "hydrodynamic + deviatoric (strength)" if strength else "hydrodynamic only (no material has strength)"
+    if strength and case.scheme.deviatoric_kernel != case.scheme.kernel:
+        stages += f", kernel switch {s['kernel']} -> {s['deviatoric_kernel']}"
+    materials = ", ".join(f"{name} ({m['eos']['kind']}" + (f", {m['strength']['kind']})" if "strength" in m else ")")
+                          for name, m in deck["materials"].items())
+    ghosts = [f"{len(deck['walls'])} wall(s)"] if deck["walls"] else []
+    ghosts += [f"periodic axis {per['axis']}" for per in deck["periodic"]]
+    if deck["case"]["geometry"] == "rz":
+        ghosts.append("the axis mirror")
+    return [f"geometry {geometry}; {method}", f"stages: {stages}", f"materials: {materials}",
+            f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}"]
+
+
+TRIAL_STEPS = 20
+
+
+def _trial_estimate(deck: dict, dt: float) -> tuple[float, float]:
+    """(steps, stepping seconds) of the whole run, estimated from a trial: the first TRIAL_STEPS
+    steps (no output), timed after the first (which may compile), and t_end over the dt
+    they end with (the opening transient of an impact or a shock sets it)."""
+    import copy
+    import time as _time
+
+    from gsph_cli.case import build_case
+    from gsph_cli.runner.simulation import Simulation
+
+    trial = copy.deepcopy(deck)
+    trial["case"]["t_end"] = min(deck["case"]["t_end"], TRIAL_STEPS * dt)
+    sim = Simulation(build_case(trial), None)
+    sim.run()
+    dts = [row[2] for row in sim.history.rows if row[2] > 0.0]
+    steps_done = len(dts)
+    if steps_done < 2:
+        return deck["case"]["t_end"] / dt, 0.0
+    per_step = sim.wall["stepping"] / steps_done
+    return deck["case"]["t_end"] / dts[-2], per_step * deck["case"]["t_end"] / dts[-2]
 
 
 # Below this many particles a run uses one thread unless told otherwise: the threads'
