@@ -55,3 +55,26 @@ def test_total_energy_conserved_to_round_off(time_integration):
     p = stepped(case, 100, 0.5 * PERIOD)
     e1 = np.sum(p.m * (p.e + 0.5 * p.v[:, 0] ** 2))
     assert abs(e1 - e0) < 1e-12 * e0
+
+
+@pytest.mark.parametrize("deviatoric_kernel", ["m4", "quadratic"])
+def test_hancock_collision_conserves_and_respects_the_yield(deviatoric_kernel):
+    """The 2D elastic-plastic collision of test_solids at second order with "hancock", with and
+    without the kernel switch (whose predictor is a gather at the half-step positions, returned
+    to the yield surface): momentum and energy to round-off, no stress beyond yield."""
+    from gsph_cli.case import build_case
+    from gsph_cli.physics.strength import von_mises_stress
+    from gsph_cli.runner.simulation import Simulation, Totals
+    from tests.test_solids import colliding_blocks_2d
+
+    deck = colliding_blocks_2d(deviatoric_kernel=deviatoric_kernel, order=2)
+    assert deck["scheme"]["time_integration"] == "hancock"
+    sim = Simulation(build_case(deck), None)
+    start = Totals.of(sim.particles)
+    sim.run()
+    p = sim.particles
+    end = Totals.of(p)
+    assert np.max(np.abs(end.momentum - start.momentum)) < 1e-12 * start.momentum_scale
+    assert abs(end.energy - start.energy) < 1e-12 * start.energy
+    assert max(von_mises_stress(p.tau[i]) for i in range(p.n)) <= 0.6e9 * (1 + 1e-12)
+    assert p.eps_p.max() > 1e-3
