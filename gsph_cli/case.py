@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from gsph_cli.core.avsph import ArtificialViscosityStepper
+from gsph_cli.core.density import DENSITY_CODES
 from gsph_cli.core.ghosts import Boundaries, Periodic
 from gsph_cli.core.hydro import RIEMANN_CODES
 from gsph_cli.core.state import MaterialTable, Particles
@@ -74,6 +75,8 @@ def build_case(deck: dict) -> Case:
         h_max_factor=s["h_max_factor"],
         half_step=s["kind"] == "gsph" and s["time_integration"] == "hancock",
         axisymmetric=deck["case"]["geometry"] == "rz",
+        density=DENSITY_CODES[s["density"]],
+        smoothing_factor=s["smoothing_factor"],
     )
     o = deck["output"]
     output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]), o["precision"],

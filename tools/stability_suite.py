@@ -1,94 +1,132 @@
 #!/usr/bin/env python3
-"""The stability suite: the extremes in decks/stability/, each with every scheme variant.
+"""The stability suite: the extremes in decks/stability/, each with every scheme variant, and
+the density studies (gsph_cli.analysis.stability holds the measures).
 
-For each case and variant it prints whether the run finished or stopped (with the check
-that fired), the error against the exact solution where one exists, whether positivity
-held (density, and pressure in a gas), and the total energy drift.
+Without --study it prints, for each case and variant, whether the run finished or stopped
+(with the check that fired), the error against the exact solution, whether positivity held
+(density, and pressure in a gas), the total energy drift and the steps. The studies set the
+summation density of the gases (the default) against the paper's continuity density:
 
-    python tools/stability_suite.py            # full resolution (a few minutes)
-    python tools/stability_suite.py --quick    # 2x coarser
+    python tools/stability_suite.py                 # the suite (a few minutes)
+    python tools/stability_suite.py --quick         # 2x coarser
+    python tools/stability_suite.py --study toro    # Toro 2-5, integral L1, both densities
+    python tools/stability_suite.py --study sod     # Sod closed and free-ended, 400 to 3200 per unit
+    python tools/stability_suite.py --study sedov   # 2D blast at three resolutions, both orders
+    python tools/stability_suite.py --study noh     # Noh's plateau
 """
 
 import argparse
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from gsph_cli.analysis.errors import riemann_l1
-from gsph_cli.case import build_case
+from gsph_cli.analysis.stability import (DECKS, NOH_DENSITY, SEDOV_PEAK, TORO, measure, noh_plateau, positive,
+                                         riemann_errors, run, sedov_energy_overrides, sedov_peak, sedov_radius,
+                                         spacing_overrides)
 from gsph_cli.deck import load_deck
-from gsph_cli.runner.simulation import Simulation
 
-DECKS = Path(__file__).resolve().parent.parent / "decks" / "stability"
+SOD = Path(__file__).resolve().parent.parent / "decks" / "sod.toml"
+SOD_STATES = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1)
 
 # Variants every case runs with.
 VARIANTS = {"GSPH o1": ["scheme.reconstruction=1"], "GSPH o2": ["scheme.reconstruction=2"],
             "AVSPH (1,1)": ["scheme.kind=avsph", "scheme.av_alpha=1", "scheme.av_beta=1"]}
-
-TORO = {  # left, right (rho, u, p), interface, from Toro's table 4.1
-    "toro2": ((1.0, -2.0, 0.4), (1.0, 2.0, 0.4), 0.5),
-    "toro3": ((1.0, 0.0, 1000.0), (1.0, 0.0, 0.01), 0.5),
-    "toro4": ((1.0, 0.0, 0.01), (1.0, 0.0, 100.0), 0.5),
-    "toro5": ((5.99924, 19.5975, 460.894), (5.99242, -6.19633, 46.0950), 0.4),
-}
+DENSITIES = ("continuity", "summation")
 
 
-@dataclass
-class Outcome:
-    case: str
-    variant: str
-    status: str  # "finished" or "stopped: <check>"
-    error: str  # the measure against the exact solution, or "-"
-    positive: bool
-    energy_drift: float
-    steps: int
-
-
-def run(deck: Path, overrides: list[str]):
-    case = build_case(load_deck(deck, overrides))
-    sim = Simulation(case, None)
-    result = sim.run()
-    return sim.particles, result
-
-
-def measure(name: str, p, result) -> str:
-    """The error against the exact solution (or the physical check) of one case."""
-    x = p.x[:, 0]
-    if name in TORO:
-        left, right, x0 = TORO[name]
-        e = riemann_l1(x, p.rho, p.v[:, 0], p.p, result.time, left, right, 1.4, x0=x0, window=(0.1, 0.9))
-        return f"L1 rho {e['rho']:.3g}, u {e['u']:.3g}, P {e['p']:.3g}"
-    if name == "noh":  # shocked: rho 4, P 4/3 inside |x| < t/3; pre-shock rho 1
-        inside = np.abs(x) < 0.8 * result.time / 3.0
-        return (f"shocked rho {p.rho[inside].mean():.3f} (exact 4), P {p.p[inside].mean():.3f} (4/3), "
-                f"rho at x=0 {p.rho[np.argmin(np.abs(x))]:.3f} (wall heating)")
-    if name == "sedov_2d":
-        r = np.hypot(p.x[:, 0], p.x[:, 1])
-        return f"blast radius (densest ring) {r[np.argmax(p.rho)]:.3f} at t = {result.time:g}"
-    if name == "impact_5kms":
-        up, us = 2500.0, 5328.0 + 1.338 * 2500.0
-        plateau = np.abs(x) < 0.25 * (us - up) * result.time
-        return f"P {p.p[plateau].mean() / 1e9:.2f} GPa (Hugoniot {2785.0 * us * up / 1e9:.2f})"
-    if name == "spall":
-        return f"min P {p.p.min() / 1e9:.2f} GPa"
-    return "-"
-
-
-def suite(quick: bool) -> list[Outcome]:
-    coarse = 2.0 if quick else 1.0
-    outcomes = []
+def suite(quick: bool) -> list[tuple]:
+    rows = []
     for deck in sorted(DECKS.glob("*.toml")):
         base = load_deck(deck)
-        spacing = [f"bodies.{k}.spacing={b['spacing'] * coarse}" for k, b in enumerate(base["bodies"])]
+        spacing = spacing_overrides(deck, 2.0 if quick else 1.0)
         for variant, overrides in VARIANTS.items():
-            p, result = run(deck, spacing + overrides)
+            extra = sedov_energy_overrides(deck, spacing) if deck.stem == "sedov_2d" else []
+            p, result = run(deck, spacing + overrides + extra)
             status = "finished" if result.status == "completed" else f"stopped: {result.diagnosis['check']}"
-            gas = np.array([base["materials"][m]["eos"]["kind"] == "ideal_gas" for m in base["materials"]])[p.mat]
-            positive = bool(np.all(p.rho > 0) and np.all(p.p[gas] >= 0))
-            outcomes.append(Outcome(deck.stem, variant, status, measure(deck.stem, p, result), positive,
-                                    result.conservation["energy_relative"], result.steps))
-    return outcomes
+            rows.append((deck.stem, variant, status, measure(deck.stem, p, result, deck),
+                         "yes" if positive(base, p) else "NO", f"{result.conservation['energy_relative']:.1e}",
+                         str(result.steps)))
+    return rows
+
+
+def status_of(result) -> str:
+    return "finished" if result.status == "completed" else f"stopped ({result.diagnosis['check']}, t = {result.time:.3g})"
+
+
+def toro_study() -> list[tuple]:
+    rows = []
+    for name in TORO:
+        for density in DENSITIES:
+            for order in (1, 2):
+                p, result = run(DECKS / f"{name}.toml", [f"scheme.density={density}", f"scheme.reconstruction={order}"])
+                e = riemann_errors(name, p, result.time)
+                rows.append((name, density, str(order), status_of(result), f"{e['rho']:.4f}", f"{e['mean rho']:.4f}",
+                             f"{e['u']:.4f}", f"{e['p']:.4g}", str(e["wrong sign"]) if name == "toro2" else "-"))
+    return rows
+
+
+def sod_study() -> list[tuple]:
+    """Closed tube (decks/sod.toml) at 400 to 3200 particles per unit, and the free-ended tube
+    (no walls); L1 in -0.4 < x < 0.4 at t = 0.2."""
+    rows = []
+    for per_unit in (400, 800, 1600, 3200):
+        for ends in ("walls", "free"):
+            if ends == "free" and per_unit not in (1600, 3200):
+                continue
+            for density in DENSITIES:
+                for order in (1, 2):
+                    overrides = [f"bodies.*.spacing={1.0 / per_unit!r}", f"scheme.reconstruction={order}",
+                                 f"scheme.density={density}", "output.every=0"] + (["walls=[]"] if ends == "free" else [])
+                    p, result = run(SOD, overrides)
+                    e = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4, m=p.m)
+                    mean = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4)
+                    rows.append((str(2 * per_unit), str(per_unit), ends, density, str(order), status_of(result),
+                                 f"{e['rho']:.5f}" if result.status == "completed" else "-",
+                                 f"{mean['rho']:.5f}" if result.status == "completed" else "-", str(result.steps)))
+    return rows
+
+
+def sedov_study() -> list[tuple]:
+    deck = DECKS / "sedov_2d.toml"
+    rows = []
+    for factor in (2.0, 1.0, 0.5):
+        spacing = spacing_overrides(deck, factor)
+        dr = load_deck(deck, spacing)["bodies"][0]["spacing"]
+        for density in DENSITIES:
+            for order in (1, 2):
+                overrides = spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.density={density}",
+                                                                               f"scheme.reconstruction={order}"]
+                p, result = run(deck, overrides)
+                r, peak = sedov_peak(p, dr)
+                exact = sedov_radius(1.0, 1.0, result.time)
+                rows.append((f"{dr:g}", str(p.n), density, str(order), status_of(result), f"{r:.4f}",
+                             f"{100 * (r / exact - 1):+.1f}%", f"{peak:.2f}", str(result.steps)))
+    return rows
+
+
+def noh_study() -> list[tuple]:
+    rows = []
+    for density in DENSITIES:
+        for order in (1, 2):
+            p, result = run(DECKS / "noh.toml", [f"scheme.density={density}", f"scheme.reconstruction={order}"])
+            mean, worst = noh_plateau(p, result.time)
+            rows.append((density, str(order), status_of(result), f"{mean:.3f}", f"{100 * worst:.1f}%"))
+    return rows
+
+
+STUDIES = {
+    "toro": ("Toro's tests (400 per unit, L1 over |x| < 0.4)",
+             ("test", "density", "order", "status", "L1(rho)", "per-particle mean", "L1(u)", "L1(P)",
+              "wrong sign"), toro_study),
+    "sod": ("Sod, t = 0.2, L1 over |x| < 0.4",
+            ("particles", "per unit (paper)", "ends", "density", "order", "status", "L1(rho)", "per-particle mean",
+             "steps"), sod_study),
+    "sedov": (f"Sedov 2D, t = 0.05: peak of the azimuthal mean density (exact {SEDOV_PEAK:g}) and its radius "
+              f"(Sedov-Taylor {sedov_radius(1.0, 1.0, 0.05):.4f})",
+              ("spacing", "particles", "density", "order", "status", "peak radius", "vs exact", "peak rho", "steps"),
+              sedov_study),
+    "noh": (f"Noh, t = 0.6: plateau 0.25-0.8 of the shock radius (exact {NOH_DENSITY:g})",
+            ("density", "order", "status", "mean rho", "worst deviation"), noh_study),
+}
 
 
 def main() -> None:
@@ -96,14 +134,21 @@ def main() -> None:
     from rich.table import Table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="2x coarser spacing")
+    ap.add_argument("--quick", action="store_true", help="2x coarser spacing (the suite)")
+    ap.add_argument("--study", choices=tuple(STUDIES), help="a density study instead of the suite")
     args = ap.parse_args()
-    table = Table(title="stability suite" + (" (quick)" if args.quick else ""))
-    for col in ("case", "variant", "status", "against exact", "positive", "energy drift", "steps"):
+    if args.study:
+        title, columns, study = STUDIES[args.study]
+        rows = study()
+    else:
+        title = "stability suite" + (" (quick)" if args.quick else "")
+        columns = ("case", "variant", "status", "against exact", "positive", "energy drift", "steps")
+        rows = suite(args.quick)
+    table = Table(title=title)
+    for col in columns:
         table.add_column(col)
-    for o in suite(args.quick):
-        table.add_row(o.case, o.variant, o.status, o.error, "yes" if o.positive else "NO",
-                      f"{o.energy_drift:.1e}", str(o.steps))
+    for row in rows:
+        table.add_row(*row)
     Console(width=200).print(table)
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from gsph_cli.core.density import DENSITY_CONTINUITY, summation_density, summed_materials, volume_smoothing_length
 from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.hydro import correct_gradients, godunov_rates, half_step_states, pair_riemann, sph_gradients
 from gsph_cli.core.deviatoric import (areas, deviator_divergence, deviatoric_acceleration, half_step_stress,
@@ -55,6 +56,8 @@ class SchemeConfig:
     h_max_factor: float
     half_step: bool = False  # time_integration = "hancock": states and stress predicted to t + dt/2
     axisymmetric: bool = False  # case.geometry = "rz": x = (r, z), masses per radian
+    density: int = DENSITY_CONTINUITY  # scheme.density: core.density's codes (summation for the gases)
+    smoothing_factor: float = 1.2  # eta of h = eta (m / rho)^(1/d) where the density is summed
 
 
 @dataclass
@@ -88,6 +91,8 @@ class GodunovStepper:
         n, d = particles.n, particles.dimension
         self.search = NeighbourSearch(d, self.kappa, scheme.kernel)
         self.h_max = particles.h0 * scheme.h_max_factor
+        self.summed = summed_materials(materials.eos, scheme.density)  # per material: density (D1)
+        self.summation = bool(self.summed.any())
         self.acc = np.zeros((n, d))
         self.drho_dt = np.zeros(n)
         self.de_dt = np.zeros(n)
@@ -216,6 +221,9 @@ class GodunovStepper:
         first, count, nbr, geo = self.search.build(x[:m], h[:m], n)
         self.pair_count = self.search.pairs
         t0 = self.times.add("neighbours", t0)
+        if self.summation:
+            self._summation_density(first, count, nbr, geo)
+            t0 = self.times.add("density", t0)
         self._volumes(m)
         if self.gradients:
             grads = b["grad_rho"], b["grad_p"], b["grad_v"]
@@ -265,9 +273,21 @@ class GodunovStepper:
             self._deviatoric_stage(dt, m, first, count, nbr, geo)
             t0 = self.times.add("deviatoric", t0)
         end_of_step_update(n, dt, x, self.v_old, v, h, self.dh_dt, self.h_max, mat, mt.eos, mt.par, rho, p.e, pres, c)
+        if self.summation:
+            volume_smoothing_length(n, d, p.m, rho, mat, self.summed, s.smoothing_factor, self.h_max, h)  # eq (D2)
         if self.boundaries is not None:
             self.boundaries.keep_inside(p)
         self.times.add("update", t0)
+
+    def _summation_density(self, first, count, nbr, geo) -> None:
+        """The gases' rho from the kernel sum (core.density, eq D1), then their P and c, and the
+        ghost rows of all three."""
+        p, b = self.p, self._buf
+        summation_density(p.n, b["m"], b["h"], b["mat"], self.summed, self.scheme.kernel, first, count, nbr, geo,
+                          b["rho"])
+        self.refresh_eos()
+        for name in ("rho", "p", "c"):
+            self._refresh(b[name])
 
     def _volumes(self, rows: int) -> None:
         """V_j of the sums: m / rho, or in rz the planar area m / (rho r) (and the radii)."""

@@ -100,8 +100,24 @@ SCHEME = Section(
                                                   if root["scheme"]["reconstruction"] == 2 and any(
                                                       "strength" in m for m in root["materials"].values())
                                                   else "euler")),
+        "density": Value("str", "Density of the gases (ideal-gas materials; solids always keep the continuity "
+                         "density, which holds their free surfaces): 'summation', each particle's mass over its "
+                         "kernel volume, rho_i = m_i sum_j W_ij, with h = smoothing_factor (m / rho)^(1/d) "
+                         "(core/density.py; follows a gas into near-vacuum); 'continuity', the paper's eq (20) "
+                         "for every material. GSPH in planar geometry only.",
+                         choices=("summation", "continuity"),
+                         default=Derived("summation for GSPH in planar geometry, else continuity",
+                                         lambda root, path: "summation" if root["scheme"]["kind"] == "gsph"
+                                         and root["case"]["geometry"] != "rz" else "continuity")),
         "h_max_factor": Value("float", "Upper bound on h as a multiple of each particle's initial h (keeps the "
-                              "neighbour search linear when debris expands).", default=4.0, check=at_least(1.0)),
+                              "neighbour search linear when debris expands; its cells are kappa max h wide).",
+                              check=at_least(1.0),
+                              default=Derived("4; with the summation density and a gas, 64^(1/d) (the same bound, "
+                                              "64, on the growth of a cell's volume, (h / h0)^d: 64 in 1D, 8 in 2D, 4 in 3D)",
+                                              lambda root, path: {1: 64.0, 2: 8.0, 3: 4.0}[root["case"]["dimension"]]
+                                              if root["scheme"]["density"] == "summation" and any(
+                                                  m["eos"]["kind"] == "ideal_gas"
+                                                  for m in root["materials"].values()) else 4.0)),
     },
     required=False,
 )

@@ -361,6 +361,9 @@ def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
     if deck["case"]["dimension"] != 2:
         r.fail(("case", "geometry"), f"rz needs case.dimension = 2 (r, z), got dimension {deck['case']['dimension']}")
         return
+    if deck["scheme"]["density"] == "summation":
+        r.fail(("scheme", "density"), 'rz: the summation density is for planar runs (masses are per radian), use '
+                                      '"continuity", got "summation"')
     if deck["scheme"]["kind"] != "gsph":
         r.fail(("scheme", "kind"), f"rz runs GSPH only (AVSPH in rz is not implemented), got "
                                    f"{show(deck['scheme']['kind'])}")
@@ -413,6 +416,9 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
     dim = deck["case"]["dimension"]
     materials = deck["materials"]
     scheme = deck["scheme"]
+    if scheme["kind"] == "avsph" and scheme["density"] == "summation":
+        r.fail(("scheme", "density"), 'the summation density is for kind = "gsph" (AVSPH keeps the continuity '
+                                      'density), got "summation"')
     names = set()
     for k, body in enumerate(deck["bodies"]):
         path = ("bodies", k)

@@ -1,0 +1,76 @@
+"""Summation density for gases, and smoothing lengths that follow the particle's volume.
+
+The paper evolves density with the continuity equation (eq 20), which keeps a solid's free
+surface at its density but cannot follow a gas into near-vacuum: a particle that has lost
+its neighbours keeps the density it had (Toro's 123 problem, the evacuated core of a point
+blast). With scheme.density = "summation" the particles of the gas materials take instead
+the density of their own volume, the inverse of the kernel sum over their neighbours
+
+    V_i = 1 / sum_j W(r_ij, h_ij),   rho_i = m_i / V_i                          (D1)
+
+(the sum over j includes i itself, W(0, h_i); h_ij = (h_i + h_j) / 2, the pair smoothing
+length of the neighbour lists and of every other pair sum, so the lists hold exactly the
+pairs the sum needs). This is the "number density" form of the summation (Saitoh & Makino
+2013; Hopkins 2013 for its use with Godunov-type SPH): a particle's density is its own mass
+over its own volume, so a contact between gases of different particle mass at one spacing
+(Sod's tube, 8:1) is sharp instead of smeared over the kernel, and the wall and periodic
+ghosts enter the sum as the images they are. The summed density is taken at the start of
+the step, from the step's neighbour lists, and replaces rho (and with it P and c) before
+any rate is computed; the continuity rate of eq (20) then only carries rho over the step
+for the output and the end-of-step EOS. Masses are fixed, so mass is conserved exactly;
+momentum and energy are exchanged pair by pair with the same rho on both sides, so they
+stay conserved to round-off whatever rho is.
+
+Smoothing lengths follow the volume where the density is summed:
+
+    h_i = eta (m_i / rho_i)^(1/d)                                                (D2)
+
+with eta = scheme.smoothing_factor (h / dx at the start), set at the end of each step from
+the step's final density and capped at scheme.h_max_factor times the initial h; the next
+step's neighbour search is made with it, so the lists always cover the support. The cap
+bounds the cell size of the search (kappa max h) and so keeps it linear in cost.
+
+Solids keep the continuity density (their free surfaces, which a kernel sum would see as
+half-empty), and so do rz runs (masses per radian; deck.validate refuses summation there).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from gsph_cli.core.neighbours import GEO_R
+from gsph_cli.physics.eos import IDEAL_GAS
+from gsph_cli.physics.kernels import kernel_w
+
+DENSITY_CONTINUITY = 0
+DENSITY_SUMMATION = 1
+DENSITY_CODES = {"continuity": DENSITY_CONTINUITY, "summation": DENSITY_SUMMATION}
+
+
+def summed_materials(eos: np.ndarray, density: int) -> np.ndarray:
+    """Per material: True where the density is summed (D1): the gases under "summation"."""
+    return (np.asarray(eos) == IDEAL_GAS) & (density == DENSITY_SUMMATION)
+
+
+@njit(cache=True, parallel=True)
+def summation_density(n, m, h, mat, summed, kernel, first, count, nbr, geo, rho):
+    """rho_i = m_i sum_j W(r_ij, h_ij), self included, eq (D1), for the particles of a summed
+    material; the others keep their rho."""
+    d = geo.shape[1] - 2  # geo holds dW/dr, r and n_ij
+    for i in prange(n):
+        if not summed[mat[i]]:
+            continue
+        s = kernel_w(kernel, 0.0, h[i], d)
+        for k in range(first[i], first[i] + count[i]):
+            j = nbr[k]
+            s += kernel_w(kernel, geo[k, GEO_R], 0.5 * (h[i] + h[j]), d)
+        rho[i] = m[i] * s
+
+
+@njit(cache=True, parallel=True)
+def volume_smoothing_length(n, d, m, rho, mat, summed, eta, h_max, h):
+    """h_i = eta (m_i / rho_i)^(1/d), eq (D2), capped at h_max_i, for the particles of a summed
+    material (the others keep the h of eq (36))."""
+    d_inv = 1.0 / d
+    for i in prange(n):
+        if summed[mat[i]]:
+            h[i] = min(eta * (m[i] / rho[i]) ** d_inv, h_max[i])
