@@ -1,6 +1,6 @@
 """The summation density of the gases and the smoothing lengths that follow it (core.density):
-eqs (D1) and (D2) against exact lattice sums, at walls and contacts, conservation, and the
-deck rules."""
+eqs (D1) and (D2) against exact lattice sums, at walls and contacts, and the deck rules
+(conservation with either density: tests/test_sod.py)."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from gsph_cli.core.density import summation_density
 from gsph_cli.core.neighbours import NeighbourSearch
 from gsph_cli.deck import DeckError, load_deck
 from gsph_cli.physics.kernels import GAUSSIAN, M4, support_radius
-from gsph_cli.runner.simulation import Simulation, Totals
+from gsph_cli.runner.simulation import Simulation
 from tests.conftest import DECKS
 
 
@@ -90,23 +90,6 @@ def test_smoothing_length_follows_the_volume_in_an_expansion():
     p = sim.particles
     assert np.allclose(p.h, np.minimum(1.2 * p.m / p.rho, 64.0 * p.h0), rtol=1e-12)
     assert p.h.max() > 8.0 * p.h0.max()
-
-
-@pytest.mark.parametrize("order", [1, 2])
-def test_summation_conserves_to_round_off(order):
-    """Free-ended Sod tube (every force internal) with the summation density: mass exactly,
-    momentum and total energy to round-off (the pair exchange of eq (20) uses one rho per
-    particle for both ends, whatever its origin)."""
-    deck = load_deck(DECKS / "sod.toml", ["bodies.*.spacing=0.01", f"scheme.reconstruction={order}", "walls=[]",
-                                          "scheme.density=summation", "output.every=0"])
-    sim = Simulation(build_case(deck), None)
-    start = Totals.of(sim.particles)
-    result = sim.run()
-    end = Totals.of(sim.particles)
-    assert result.status == "completed"
-    assert end.mass == start.mass
-    assert abs(end.momentum[0] - start.momentum[0]) < 1e-13 * start.momentum_scale
-    assert abs(end.energy - start.energy) < 1e-13 * start.energy
 
 
 def test_solids_keep_the_continuity_density():

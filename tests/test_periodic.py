@@ -52,8 +52,12 @@ def test_contact_goes_round_the_period_unchanged(order):
     p = run(PERIODIC_1D.format(t_end=1.0, order=order))
     back = np.argsort(p.pid)  # the runner re-sorts the particles into cell order on the way
     np.testing.assert_allclose(p.x[back, 0], start.x[:, 0], atol=1e-9)
-    np.testing.assert_allclose(p.rho[back], start.rho, rtol=1e-12)
-    np.testing.assert_allclose(p.p, 1.0, rtol=1e-12)
+    # The summed density (core.density) is the deck's times the lattice sum of the cut Gaussian,
+    # 1 + 9e-6, on both sides of the contact alike (each particle's own mass over its volume).
+    ratio = p.rho[back] / start.rho
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-12)
+    assert abs(ratio[0] - 1.0) < 1e-5
+    np.testing.assert_allclose(p.p, p.p[0], rtol=1e-12)
 
 
 def test_uniform_flow_doubly_periodic_2d():
@@ -81,7 +85,8 @@ axis = 1
 min = 0.0
 max = 0.2
 """)
-    np.testing.assert_allclose(p.rho, 1.0, rtol=1e-12)
+    np.testing.assert_allclose(p.rho, p.rho[0], rtol=1e-12)  # summed: the lattice sum, 1 - 1.2e-4
+    assert abs(p.rho[0] - 1.0) < 2e-4
     np.testing.assert_allclose(p.v, np.tile([0.7, -0.4], (p.n, 1)), atol=1e-12)
     assert p.x[:, 0].min() >= 0.0 and p.x[:, 0].max() < 0.4
     assert p.x[:, 1].min() >= 0.0 and p.x[:, 1].max() < 0.2

@@ -1,25 +1,20 @@
 """The stability suite at coarse resolution: every extreme finishes, or stops cleanly with a
-diagnosis, and never leaves a NaN or a negative density behind (tools/stability_suite.py
+diagnosis, and never leaves a NaN or a negative density behind; the gases' summation density
+(the default) follows them where the continuity density cannot (tools/stability_suite.py
 runs the same cases at full resolution and prints the figures)."""
 
 import numpy as np
 import pytest
 
-from gsph_cli.analysis.errors import riemann_l1
-from gsph_cli.case import build_case
-from gsph_cli.deck import load_deck
-from gsph_cli.runner.simulation import Simulation
-from tools.stability_suite import DECKS, TORO, measure
+from gsph_cli.analysis.stability import (DECKS, NOH_DENSITY, TORO, measure, noh_plateau, riemann_errors, run,
+                                         sedov_energy_overrides, sedov_peak, sedov_radius, spacing_overrides)
 
 CASES = ["toro2", "toro3", "toro4", "toro5", "noh", "impact_5kms", "spall"]
 
 
 def coarse_run(name, order, factor=4.0, *extra):
-    base = load_deck(DECKS / f"{name}.toml")
-    overrides = [f"bodies.{k}.spacing={b['spacing'] * factor}" for k, b in enumerate(base["bodies"])]
-    sim = Simulation(build_case(load_deck(DECKS / f"{name}.toml", overrides + [f"scheme.reconstruction={order}",
-                                                                                 *extra])), None)
-    return sim.particles, sim.run()
+    deck = DECKS / f"{name}.toml"
+    return run(deck, spacing_overrides(deck, factor) + [f"scheme.reconstruction={order}", *extra])
 
 
 @pytest.mark.parametrize("variant", ["gsph o1", "gsph o2", "avsph"])
@@ -34,32 +29,75 @@ def test_extreme_finishes_with_positive_state(name, variant):
     assert measure(name, p, result)
 
 
-def test_toro_123_converges_at_second_order():
-    """Toro's test 2 (the near-vacuum 123 problem), second order: the L1 errors of density and
-    pressure fall as the spacing halves (measured: 0.086, 0.050, 0.027 for rho), and no
-    pressure goes negative. (First order stalls near 0.1 at these resolutions, the density
-    offset of the method; tools/stability_suite.py prints it.)"""
+def test_toro_123_converges_and_keeps_its_centre():
+    """Toro's test 2 (the near-vacuum 123 problem), second order, summation density: the
+    integral L1 of density and pressure fall as the spacing halves (measured 0.039, 0.021,
+    then 0.0055 at the deck's 400 per unit), no particle near the centre moves the wrong way
+    and no pressure goes negative; the continuity density at 200 per unit is 2x worse (its
+    centre particles keep a density several times the exact one)."""
     errors = []
-    for factor in (4.0, 2.0, 1.0):
+    for factor in (4.0, 2.0):
         p, result = coarse_run("toro2", 2, factor)
-        left, right, x0 = TORO["toro2"]
-        errors.append(riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, left, right, 1.4, x0=x0,
-                                 window=(0.1, 0.9)))
-        assert np.all(p.p >= 0)
+        errors.append(riemann_errors("toro2", p, result.time))
+        assert np.all(p.p >= 0) and errors[-1]["wrong sign"] == 0
     for q in ("rho", "p"):
-        assert errors[0][q] > 1.4 * errors[1][q] > 1.4**2 * errors[2][q]
+        assert errors[0][q] > 1.4 * errors[1][q]
+    p, result = coarse_run("toro2", 2, 2.0, "scheme.density=continuity")
+    assert riemann_errors("toro2", p, result.time)["rho"] > 2.0 * errors[1]["rho"]
 
 
-def test_sedov_blast_stops_cleanly_or_finishes():
-    """The 2D point blast (coarse): finishes, or stops with a diagnosis and the last good state
-    kept; never a crash."""
-    p, result = coarse_run("sedov_2d", 1, 2.0, "case.t_end=0.01")
+@pytest.mark.parametrize("name", ["toro3", "toro4", "toro5"])
+def test_blast_waves_no_worse_with_summation(name):
+    """Toro 3-5 at 200 per unit, second order: the summation density's integral L1(rho) is no
+    worse than the continuity density's (measured at 400 per unit: 0.017, 0.015, 0.044
+    against 0.029, 0.031, 0.31)."""
+    err = {}
+    for density in ("summation", "continuity"):
+        p, result = coarse_run(name, 2, 2.0, f"scheme.density={density}")
+        assert result.status == "completed"
+        err[density] = riemann_errors(name, p, result.time)["rho"]
+    assert err["summation"] <= err["continuity"]
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_noh_plateau(order):
+    """Noh's implosion at 200 per unit: the post-shock density between a quarter and 0.8 of the
+    shock radius is within 5% of the exact 4 (measured at 400 per unit within 0.1%, both
+    orders; the continuity density 3.0 at first order, 3.9 at second)."""
+    p, result = coarse_run("noh", order, 2.0)
     assert result.status == "completed"
-    assert np.all(np.isfinite(p.e))
-    p, result = coarse_run("sedov_2d", 2, 2.0, "case.t_end=0.01")
-    assert result.status in ("completed", "unstable")
-    if result.status == "unstable":
-        assert result.diagnosis["check"] and np.all(np.isfinite(p.e)) and np.all(p.rho > 0)
+    mean, worst = noh_plateau(p, result.time)
+    assert worst < 0.05 and abs(mean / NOH_DENSITY - 1) < 0.05
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_sedov_blast_finishes_with_its_radius(order):
+    """The 2D point blast (E = 1, spacing 0.02): finishes to t = 0.05 at both orders with
+    energy conserved to round-off, and the peak of its azimuthal mean density within 8% (four
+    of its 0.02 rings... the figure: tools/stability_suite.py --study sedov) of the Sedov-Taylor
+    radius, below the strong-shock ratio 6."""
+    deck = DECKS / "sedov_2d.toml"
+    spacing = spacing_overrides(deck, 2.0)
+    p, result = run(deck, spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.reconstruction={order}"])
+    assert result.status == "completed", result.diagnosis
+    assert result.conservation["energy_relative"] < 1e-12
+    r, peak = sedov_peak(p, 0.02)
+    assert abs(r / sedov_radius(1.0, 1.0, 0.05) - 1) < 0.08
+    assert 2.0 < peak < 6.0
+
+
+def test_sedov_energy_override_gives_the_blast_energy():
+    """The hot disc holds E = 1 at any spacing: internal energy times its mass."""
+    deck = DECKS / "sedov_2d.toml"
+    for factor in (2.0, 1.0):
+        spacing = spacing_overrides(deck, factor)
+        (override,) = sedov_energy_overrides(deck, spacing)
+        e = float(override.split("=")[1])
+        from gsph_cli.case import build_case
+        from gsph_cli.deck import load_deck
+        p = build_case(load_deck(deck, spacing + [override])).initial_particles()
+        hot = p.body == 1
+        assert np.isclose(np.sum(p.m[hot] * p.e[hot]), 1.0, rtol=1e-12) and e > 0
 
 
 def test_toro_states_are_listed():

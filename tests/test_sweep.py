@@ -176,7 +176,7 @@ def test_riemann_problem_is_read_from_the_deck():
     rp = riemann_problem(load_deck(DECKS / "sod.toml"))
     assert rp == {"left": (1.0, 0.0, 1.0), "right": (0.125, 0.0, 0.1), "x0": 0.0, "gamma": 1.4}
     rp = riemann_problem(load_deck(DECKS / "stability" / "toro2.toml"))
-    assert rp["left"] == (1.0, -2.0, 0.4) and rp["right"] == (1.0, 2.0, 0.4) and rp["x0"] == 0.5
+    assert rp["left"] == (1.0, -2.0, 0.4) and rp["right"] == (1.0, 2.0, 0.4) and rp["x0"] == 0.0
 
 
 def test_pareto_front():

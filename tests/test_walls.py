@@ -49,7 +49,10 @@ def test_gas_at_rest_on_a_wall_stays_at_rest():
     p, result, _ = run(gas_on_wall(0.0, 0.05))
     near = p.x[:, 0] < 0.2  # the free end at x = 1 is far away
     assert np.max(np.abs(p.v[near, 0])) < 1e-12
-    np.testing.assert_allclose(p.rho[near], 1.0, rtol=1e-12)
+    # The summed density (core.density) counts the wall's images: uniform up to the wall, at
+    # the cut Gaussian's lattice sum, 1 + 9e-6.
+    np.testing.assert_allclose(p.rho[near], p.rho[near][0], rtol=1e-12)
+    assert abs(p.rho[near][0] - 1.0) < 1e-5
     assert "ghosts" in result.stages
 
 
@@ -175,7 +178,10 @@ pressure = 1.0
     p, result, _ = run(deck)
     assert result.steps >= 10
     assert np.abs(p.v).max() < 1e-13
-    np.testing.assert_allclose(p.rho, 1.0, rtol=1e-13)
+    # Uniform to round-off (the corner images complete every kernel sum of core.density), at
+    # the cut Gaussian's lattice sum on the cubic lattice: 1 - 1.2e-4 (2D), 1 - 2.3e-4 (3D).
+    np.testing.assert_allclose(p.rho, p.rho[0], rtol=1e-13)
+    assert abs(p.rho[0] - 1.0) < 3e-4
 
 
 def _expected_images(x, walls, reach):

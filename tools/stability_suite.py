@@ -49,7 +49,9 @@ def suite(quick: bool) -> list[tuple]:
 
 
 def status_of(result) -> str:
-    return "finished" if result.status == "completed" else f"stopped ({result.diagnosis['check']}, t = {result.time:.3g})"
+    if result.status == "completed":
+        return "finished"
+    return f"stopped ({result.diagnosis['check']}, t = {result.time:.3g})"
 
 
 def toro_study() -> list[tuple]:
@@ -75,7 +77,8 @@ def sod_study() -> list[tuple]:
             for density in DENSITIES:
                 for order in (1, 2):
                     overrides = [f"bodies.*.spacing={1.0 / per_unit!r}", f"scheme.reconstruction={order}",
-                                 f"scheme.density={density}", "output.every=0"] + (["walls=[]"] if ends == "free" else [])
+                                 f"scheme.density={density}", "output.every=0"]
+                    overrides += ["walls=[]"] if ends == "free" else []
                     p, result = run(SOD, overrides)
                     e = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4, m=p.m)
                     mean = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4)
