@@ -8,6 +8,8 @@ import pytest
 
 from gsph_cli.analysis.stability import (DECKS, NOH_DENSITY, TORO, measure, noh_plateau, riemann_errors, run,
                                          sedov_energy_overrides, sedov_peak, sedov_radius, spacing_overrides)
+from gsph_cli.case import build_case
+from gsph_cli.deck import load_deck
 
 CASES = ["toro2", "toro3", "toro4", "toro5", "noh", "impact_5kms", "spall"]
 
@@ -31,9 +33,9 @@ def test_extreme_finishes_with_positive_state(name, variant):
 
 def test_toro_123_converges_and_keeps_its_centre():
     """Toro's test 2 (the near-vacuum 123 problem), second order, summation density: the
-    integral L1 of density and pressure fall as the spacing halves (measured 0.039, 0.021,
-    then 0.0055 at the deck's 400 per unit), no particle near the centre moves the wrong way
-    and no pressure goes negative; the continuity density at 200 per unit is 2x worse (its
+    integral L1 of density and pressure fall as the spacing halves (rho measured 0.0122 at 100
+    per unit, 0.0070 at 200), no particle near the centre moves the wrong way and no pressure
+    goes negative; the continuity density at 200 per unit is more than 2x worse (0.040: its
     centre particles keep a density several times the exact one)."""
     errors = []
     for factor in (4.0, 2.0):
@@ -49,8 +51,8 @@ def test_toro_123_converges_and_keeps_its_centre():
 @pytest.mark.parametrize("name", ["toro3", "toro4", "toro5"])
 def test_blast_waves_no_worse_with_summation(name):
     """Toro 3-5 at 200 per unit, second order: the summation density's integral L1(rho) is no
-    worse than the continuity density's (measured at 400 per unit: 0.017, 0.015, 0.044
-    against 0.029, 0.031, 0.31)."""
+    worse than the continuity density's (measured 0.026, 0.027, 0.085 against 0.042, 0.048,
+    0.37)."""
     err = {}
     for density in ("summation", "continuity"):
         p, result = coarse_run(name, 2, 2.0, f"scheme.density={density}")
@@ -62,8 +64,8 @@ def test_blast_waves_no_worse_with_summation(name):
 @pytest.mark.parametrize("order", [1, 2])
 def test_noh_plateau(order):
     """Noh's implosion at 200 per unit: the post-shock density between a quarter and 0.8 of the
-    shock radius is within 5% of the exact 4 (measured at 400 per unit within 0.1%, both
-    orders; the continuity density 3.0 at first order, 3.9 at second)."""
+    shock radius is within 5% of the exact 4 (measured within 0.1% at both orders; with the
+    continuity density, at 400 per unit, 3.0 at first order, 3.9 at second)."""
     p, result = coarse_run("noh", order, 2.0)
     assert result.status == "completed"
     mean, worst = noh_plateau(p, result.time)
@@ -72,10 +74,12 @@ def test_noh_plateau(order):
 
 @pytest.mark.parametrize("order", [1, 2])
 def test_sedov_blast_finishes_with_its_radius(order):
-    """The 2D point blast (E = 1, spacing 0.02): finishes to t = 0.05 at both orders with
-    energy conserved to round-off, and the peak of its azimuthal mean density within 8% (four
-    of its 0.02 rings... the figure: tools/stability_suite.py --study sedov) of the Sedov-Taylor
-    radius, below the strong-shock ratio 6."""
+    """The 2D point blast (E = 1, spacing 0.02, 2.5k particles): finishes to t = 0.05 at both
+    orders with energy conserved to round-off (the continuity density stops: the time step
+    collapses at first order, e < 0 at second), the peak of its azimuthal mean density (rings
+    of one spacing) within 8% of the Sedov-Taylor radius, below the strong-shock ratio 6
+    (measured 0.210, -6%, at both orders; the figures at finer spacing:
+    tools/stability_suite.py --study sedov)."""
     deck = DECKS / "sedov_2d.toml"
     spacing = spacing_overrides(deck, 2.0)
     p, result = run(deck, spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.reconstruction={order}"])
@@ -93,8 +97,6 @@ def test_sedov_energy_override_gives_the_blast_energy():
         spacing = spacing_overrides(deck, factor)
         (override,) = sedov_energy_overrides(deck, spacing)
         e = float(override.split("=")[1])
-        from gsph_cli.case import build_case
-        from gsph_cli.deck import load_deck
         p = build_case(load_deck(deck, spacing + [override])).initial_particles()
         hot = p.body == 1
         assert np.isclose(np.sum(p.m[hot] * p.e[hot]), 1.0, rtol=1e-12) and e > 0
