@@ -77,16 +77,17 @@ def test_sedov_blast_finishes_with_its_radius(order):
     """The 2D point blast (E = 1, spacing 0.02, 2.5k particles): finishes to t = 0.05 at both
     orders with energy conserved to round-off (the continuity density stops: the time step
     collapses at first order, e < 0 at second), the peak of its azimuthal mean density (rings
-    of one spacing) within 8% of the Sedov-Taylor radius, below the strong-shock ratio 6
-    (measured 0.210, -6%, at both orders; the figures at finer spacing:
-    tools/stability_suite.py --study sedov)."""
+    of one spacing) less than a smoothing length (1.2 dx) inside the Sedov-Taylor radius,
+    where the kernel puts a smoothed shock's peak, and below the strong-shock ratio 6
+    (measured 0.2065 and 0.2070 at orders 1 and 2 against 0.2245; the figures at finer
+    spacing: tools/stability_suite.py --study sedov)."""
     deck = DECKS / "sedov_2d.toml"
     spacing = spacing_overrides(deck, 2.0)
     p, result = run(deck, spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.reconstruction={order}"])
     assert result.status == "completed", result.diagnosis
     assert result.conservation["energy_relative"] < 1e-12
     r, peak = sedov_peak(p, 0.02)
-    assert abs(r / sedov_radius(1.0, 1.0, 0.05) - 1) < 0.08
+    assert 0.0 < sedov_radius(1.0, 1.0, 0.05) - r < 1.2 * 0.02
     assert 2.0 < peak < 6.0
 
 
@@ -104,3 +105,15 @@ def test_sedov_energy_override_gives_the_blast_energy():
 
 def test_toro_states_are_listed():
     assert set(TORO) == {"toro2", "toro3", "toro4", "toro5"}
+
+
+def test_sedov_peak_is_the_vertex_of_the_ring_profile():
+    """A ring of density exp(-((r - 0.2137) / 0.02)^2) on a fine 2D lattice: the parabola's
+    vertex finds its radius to a tenth of the 0.01 rings (the highest ring's centre alone is
+    off by 0.0037)."""
+    from types import SimpleNamespace
+    g = np.arange(-0.45, 0.45, 0.0025)
+    x = np.array([(a, b) for a in g for b in g])
+    rho = 1.0 + np.exp(-((np.hypot(x[:, 0], x[:, 1]) - 0.2137) / 0.02) ** 2)
+    r, peak = sedov_peak(SimpleNamespace(x=x, rho=rho), 0.01)
+    assert abs(r - 0.2137) < 0.001 and 1.9 < peak < 2.0

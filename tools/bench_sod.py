@@ -2,7 +2,8 @@
 """Sod's shock tube at 200/400/800 particles x GSPH order 1/2 (and AVSPH): errors and cost.
 
 Prints one row per run: L1 errors of density, velocity and pressure in -0.4 < x < 0.4 at
-t = 0.2 against the exact solution (mean over particles), the steps taken, the stepping wall
+t = 0.2 against the exact solution (the integral norm, each particle's error weighted by its
+volume m / rho: analysis.errors), the steps taken, the stepping wall
 time (JIT compile excluded) and the throughput in particle-steps per second (all particles,
 buffers included). A count is the particles of the run, in -1 < x < 1: twice the paper's,
 which counts those in -0.5 < x < 0.5 (shown in brackets).
@@ -49,7 +50,7 @@ def main() -> None:
             result = sim.run()
             p = sim.particles
             err = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time,
-                             (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4)
+                             (1.0, 0.0, 1.0), (0.125, 0.0, 0.1), 1.4, m=p.m)
             table.add_row(f"{p.n} ({p.n // 2})", label, f"{err['rho']:.5f}", f"{err['u']:.5f}", f"{err['p']:.5f}",
                           str(result.steps), f"{result.wall['stepping']:.3f}",
                           f"{result.particle_steps_per_second:.3g}")

@@ -87,9 +87,15 @@ def azimuthal_profile(x: np.ndarray, rho: np.ndarray, dr: float, r_max: float):
 
 
 def sedov_peak(p, dr: float, r_max: float = 0.45) -> tuple[float, float]:
-    """(radius, density) of the peak of the azimuthally averaged density."""
+    """(radius, density) of the peak of the azimuthally averaged density: the vertex of the
+    parabola through the highest ring and its two neighbours (the radius to a fraction of a
+    ring), and the highest ring's mean density."""
     r, rho = azimuthal_profile(p.x, p.rho, dr, r_max)
     i = int(np.argmax(rho))
+    if 0 < i < rho.size - 1:
+        curvature = rho[i - 1] - 2.0 * rho[i] + rho[i + 1]
+        shift = 0.5 * (rho[i - 1] - rho[i + 1]) / curvature if curvature < 0.0 else 0.0
+        return float(r[i] + shift * dr), float(rho[i])
     return float(r[i]), float(rho[i])
 
 
