@@ -67,24 +67,23 @@ def toro_study() -> list[tuple]:
 
 
 def sod_study() -> list[tuple]:
-    """Closed tube (decks/sod.toml) at 400 to 3200 particles per unit, and the free-ended tube
-    (no walls); L1 in -0.4 < x < 0.4 at t = 0.2."""
+    """decks/sod.toml (closed by walls) at 400 to 3200 particles per unit, second order, both
+    densities; first order at 400 and 3200; the free-ended tube (no walls) at 3200 per unit,
+    and the continuity density's free tube at 1600 per unit, first order (where it failed).
+    L1 in -0.4 < x < 0.4 at t = 0.2."""
+    plan = [(n, "walls", d, 2) for n in (400, 800, 1600, 3200) for d in DENSITIES]
+    plan += [(n, "walls", d, 1) for n in (400, 3200) for d in DENSITIES]
+    plan += [(3200, "free", "summation", order) for order in (1, 2)] + [(1600, "free", "continuity", 1)]
     rows = []
-    for per_unit in (400, 800, 1600, 3200):
-        for ends in ("walls", "free"):
-            if ends == "free" and per_unit not in (1600, 3200):
-                continue
-            for density in DENSITIES:
-                for order in (1, 2):
-                    overrides = [f"bodies.*.spacing={1.0 / per_unit!r}", f"scheme.reconstruction={order}",
-                                 f"scheme.density={density}", "output.every=0"]
-                    overrides += ["walls=[]"] if ends == "free" else []
-                    p, result = run(SOD, overrides)
-                    e = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4, m=p.m)
-                    mean = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4)
-                    rows.append((str(2 * per_unit), str(per_unit), ends, density, str(order), status_of(result),
-                                 f"{e['rho']:.5f}" if result.status == "completed" else "-",
-                                 f"{mean['rho']:.5f}" if result.status == "completed" else "-", str(result.steps)))
+    for per_unit, ends, density, order in plan:
+        overrides = [f"bodies.*.spacing={1.0 / per_unit!r}", f"scheme.reconstruction={order}",
+                     f"scheme.density={density}", "output.every=0"] + (["walls=[]"] if ends == "free" else [])
+        p, result = run(SOD, overrides)
+        done = result.status == "completed"
+        e = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4, m=p.m)
+        mean = riemann_l1(p.x[:, 0], p.rho, p.v[:, 0], p.p, result.time, *SOD_STATES, 1.4)
+        rows.append((str(p.n), str(per_unit), ends, density, str(order), status_of(result),
+                     f"{e['rho']:.5f}" if done else "-", f"{mean['rho']:.5f}" if done else "-", str(result.steps)))
     return rows
 
 
