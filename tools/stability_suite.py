@@ -42,7 +42,8 @@ def suite(quick: bool) -> list[tuple]:
             extra = sedov_energy_overrides(deck, spacing) if deck.stem == "sedov_2d" else []
             p, result = run(deck, spacing + overrides + extra)
             status = "finished" if result.status == "completed" else f"stopped: {result.diagnosis['check']}"
-            rows.append((deck.stem, variant, status, measure(deck.stem, p, result, deck),
+            dr = load_deck(deck, spacing)["bodies"][0]["spacing"]
+            rows.append((deck.stem, variant, status, measure(deck.stem, p, result, dr),
                          "yes" if positive(base, p) else "NO", f"{result.conservation['energy_relative']:.1e}",
                          str(result.steps)))
     return rows

@@ -108,8 +108,9 @@ def noh_plateau(p, t: float) -> tuple[float, float]:
     return float(rho.mean()), float(np.max(np.abs(rho / NOH_DENSITY - 1.0)))
 
 
-def measure(name: str, p, result, deck: Path | None = None) -> str:
-    """The error against the exact solution (or the physical check) of one case, as text."""
+def measure(name: str, p, result, spacing: float = 0.01) -> str:
+    """The error against the exact solution (or the physical check) of one case, as text;
+    `spacing`, the run's, sets the width of the point blast's rings."""
     x = p.x[:, 0]
     if name in TORO:
         e = riemann_errors(name, p, result.time)
@@ -121,8 +122,7 @@ def measure(name: str, p, result, deck: Path | None = None) -> str:
         return (f"plateau rho {mean:.3f} (exact 4, worst {100 * worst:.1f}%), "
                 f"rho at x=0 {p.rho[np.argmin(np.abs(x))]:.3f} (wall heating)")
     if name == "sedov_2d":
-        dr = load_deck(deck)["bodies"][0]["spacing"] if deck is not None else 0.01
-        r, peak = sedov_peak(p, dr)
+        r, peak = sedov_peak(p, spacing)
         return (f"peak rho {peak:.2f} (exact {SEDOV_PEAK:g}) at r {r:.4f} "
                 f"(Sedov-Taylor {sedov_radius(1.0, 1.0, result.time):.4f}) at t = {result.time:g}")
     if name == "impact_5kms":
