@@ -12,6 +12,7 @@ summation density of the gases (the default) against the paper's continuity dens
     python tools/stability_suite.py --study toro    # Toro 2-5, integral L1, both densities
     python tools/stability_suite.py --study sod     # Sod closed and free-ended, 400 to 3200 per unit
     python tools/stability_suite.py --study sedov   # 2D blast at three resolutions, both orders
+    python tools/stability_suite.py --study sedov --fine   # and at 0.0025 (about ten minutes more)
     python tools/stability_suite.py --study noh     # Noh's plateau
 """
 
@@ -88,21 +89,23 @@ def sod_study() -> list[tuple]:
     return rows
 
 
-def sedov_study() -> list[tuple]:
+def sedov_study(fine: bool = False) -> list[tuple]:
+    """Spacings 0.02, 0.01 (the deck's), 0.005, both densities and orders; with `fine` also
+    0.0025 (160k particles, about ten minutes), summation at second order."""
     deck = DECKS / "sedov_2d.toml"
+    plan = [(f, d, o) for f in (2.0, 1.0, 0.5) for d in DENSITIES for o in (1, 2)]
+    plan += [(0.25, "summation", 2)] if fine else []
     rows = []
-    for factor in (2.0, 1.0, 0.5):
+    for factor, density, order in plan:
         spacing = spacing_overrides(deck, factor)
         dr = load_deck(deck, spacing)["bodies"][0]["spacing"]
-        for density in DENSITIES:
-            for order in (1, 2):
-                overrides = spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.density={density}",
-                                                                               f"scheme.reconstruction={order}"]
-                p, result = run(deck, overrides)
-                r, peak = sedov_peak(p, dr)
-                exact = sedov_radius(1.0, 1.0, result.time)
-                rows.append((f"{dr:g}", str(p.n), density, str(order), status_of(result), f"{r:.4f}",
-                             f"{100 * (r / exact - 1):+.1f}%", f"{peak:.2f}", str(result.steps)))
+        overrides = spacing + sedov_energy_overrides(deck, spacing) + [f"scheme.density={density}",
+                                                                       f"scheme.reconstruction={order}"]
+        p, result = run(deck, overrides)
+        r, peak = sedov_peak(p, dr)
+        exact = sedov_radius(1.0, 1.0, result.time)
+        rows.append((f"{dr:g}", str(p.n), density, str(order), status_of(result), f"{r:.4f}",
+                     f"{100 * (r / exact - 1):+.1f}%", f"{peak:.2f}", str(result.steps)))
     return rows
 
 
@@ -139,10 +142,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2x coarser spacing (the suite)")
     ap.add_argument("--study", choices=tuple(STUDIES), help="a density study instead of the suite")
+    ap.add_argument("--fine", action="store_true", help="sedov: also spacing 0.0025 (160k particles)")
     args = ap.parse_args()
     if args.study:
         title, columns, study = STUDIES[args.study]
-        rows = study()
+        rows = study(args.fine) if args.study == "sedov" else study()
     else:
         title = "stability suite" + (" (quick)" if args.quick else "")
         columns = ("case", "variant", "status", "against exact", "positive", "energy drift", "steps")
