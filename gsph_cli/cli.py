@@ -17,6 +17,7 @@ from rich.text import Text
 
 from gsph_cli import __version__
 from gsph_cli.deck import DeckError, load_deck
+from gsph_cli.run_files import DECK, LOG, MANIFEST, SNAPSHOT_RE, SUMMARY
 from gsph_cli.runner.signals import Interrupted, SignalGuard
 
 EXIT_OK = 0
@@ -306,9 +307,9 @@ def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
             return EXIT_BAD_INPUT
         restart, run_id = loaded
     out_dir = args.out if args.out is not None else args.restart.parent if restart else case.output.dir
-    if restart is None and args.out is None and _same_file(out_dir / "deck.toml", args.deck):
+    if restart is None and args.out is None and _same_file(out_dir / DECK, args.deck):
         out_dir = out_dir / RERUN_FOLDER  # a run's own deck.toml repeats the run beside it
-    if restart is None and _same_file(out_dir / "deck.toml", args.deck):
+    if restart is None and _same_file(out_dir / DECK, args.deck):
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
         return EXIT_BAD_INPUT
@@ -331,12 +332,12 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def _simulate(case, particles, restart, folder, args, err: Console, guard: SignalGuard) -> int:
     from gsph_cli.output import OutputError
-    from gsph_cli.runner.progress import LOG_NAME, RunLog
+    from gsph_cli.runner.progress import RunLog
 
     console = Console(highlight=False, soft_wrap=True, markup=False)
     log = RunLog(console, err, quiet=args.quiet)
     try:
-        folder.claim(folder.path / LOG_NAME)
+        folder.claim(folder.path / LOG)
         log.open(folder.path, append=restart is not None)
     except OutputError as exc:
         err.print(f"error: writing output failed: {exc}")
@@ -368,8 +369,8 @@ def _finish(case, particles, restart, folder, args, guard: SignalGuard, log, con
     result = sim.run() if sim is not None else None
     summary = _summary(case, args, result, threads, restart, guard, folder.path)
     try:
-        folder.claim(folder.path / "summary.json")
-        write_text_atomic(folder.path / "summary.json", json.dumps(summary, indent=2) + "\n")
+        folder.claim(folder.path / SUMMARY)
+        write_text_atomic(folder.path / SUMMARY, json.dumps(summary, indent=2) + "\n")
     except OutputError as exc:
         log.error(f"error: writing output failed: {exc}")
         return EXIT_OUTPUT
@@ -387,7 +388,7 @@ def _finish(case, particles, restart, folder, args, guard: SignalGuard, log, con
 
 def _how_to_go_on(result, args, out_dir: Path) -> str:
     """The --restart that continues an interrupted run: its last HDF5 snapshot."""
-    written = [f for f in (result.files if result else []) if Path(f).name.startswith("snap_") and f.endswith(".h5")]
+    written = [f for f in (result.files if result else []) if (m := SNAPSHOT_RE.fullmatch(Path(f).name)) and m[2] == "h5"]
     snapshot = written[-1] if written else args.restart
     if snapshot is None:
         return f"no HDF5 snapshot was written to restart from (output.formats); the run is in {out_dir}"
@@ -397,13 +398,10 @@ def _how_to_go_on(result, args, out_dir: Path) -> str:
 def _summary(case, args, result, threads: int, restart, guard: SignalGuard, out_dir: Path) -> dict:
     """summary.json; a run interrupted before its first step has no result but a summary.
     Its files: those the run wrote, then run.log, the manifest and summary.json itself."""
-    from gsph_cli.runner.progress import LOG_NAME
-    from gsph_cli.runner.run_folder import MANIFEST
-
     base = {"gsph_version": __version__, "case": case.name, "t_end": case.t_end,
             "restarted_from": str(args.restart) if args.restart else None, "threads": threads,
             "peak_memory_bytes": peak_memory_bytes()}
-    own = [str(out_dir / name) for name in (LOG_NAME, MANIFEST, "summary.json")]
+    own = [str(out_dir / name) for name in (LOG, MANIFEST, SUMMARY)]
     if result is None:
         return base | {"status": "interrupted", "exit_code": guard.exit_code, "steps": restart.step if restart else 0,
                        "time": restart.time if restart else 0.0, "files": own}

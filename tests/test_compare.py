@@ -1,5 +1,5 @@
-"""tools/compare.py: runs a family with this interpreter, says what has not been run, and draws
-equal panels on one colour scale taken from the GSPH panels."""
+"""tools/compare.py runs a family with this interpreter and says what has not been run; its
+panels (gsph_cli.post.panels) are equal, on one colour scale taken from the GSPH panels."""
 
 import subprocess
 import sys
@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gsph_cli.post.panels import colour_scale, draw_panels
+
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-from tools.compare import colour_scale, draw_panels  # noqa: E402
 
 COMPARE = [sys.executable, str(REPO / "tools" / "compare.py")]
 NO_VENV = {"PATH": "/usr/bin:/bin"}  # gsph is not on PATH, as outside an activated venv

@@ -1,10 +1,11 @@
-"""The impact test's observables: fragments split at the right link distance, and the
-non-affinity D2min is blind to smooth deformation but sees clumping."""
+"""The impact test's observables (gsph_cli.analysis.fragments): the pairs of the core's
+neighbour search are the brute-force pairs, fragments split at the right link distance, and
+the non-affinity D2min is blind to smooth deformation but sees clumping."""
 
 import numpy as np
 import pytest
 
-from tools.fragments import close_pairs, fragment_sizes, non_affinity
+from gsph_cli.analysis.fragments import close_pairs, fragment_sizes, non_affinity
 
 
 def lattice(nx, ny, spacing=1.0, origin=(0.0, 0.0)):
@@ -12,8 +13,9 @@ def lattice(nx, ny, spacing=1.0, origin=(0.0, 0.0)):
     return np.c_[i.ravel(), j.ravel()] * spacing + origin
 
 
-def test_close_pairs_are_exactly_the_brute_force_pairs():
-    x = np.random.default_rng(0).random((800, 2)) * 5.0
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_close_pairs_are_exactly_the_brute_force_pairs(d):
+    x = np.random.default_rng(0).random((800, d)) * 5.0 ** (2 / d)
     i, j = close_pairs(x, 0.3)
     d = np.sqrt(np.sum((x[:, None] - x[None]) ** 2, axis=-1))
     bi, bj = np.nonzero(np.triu(d < 0.3, 1))

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from tools.readme_tables import TABLES
+from gsph_cli.docs_tables import TABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()

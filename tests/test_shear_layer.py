@@ -10,7 +10,7 @@ from gsph_cli.case import build_case
 from gsph_cli.deck import resolve
 from gsph_cli.deck.validate import parse_toml
 from gsph_cli.runner.simulation import Simulation
-from tools.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness, rayleigh_displacement
+from gsph_cli.analysis.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness, rayleigh_displacement
 
 U, T, DY = 254.0, 100e-6, 0.1e-3  # the shear deck's jump, end time and spacing
 Y = np.arange(-5e-3 + DY / 2, 5e-3, DY)  # its centre-line particles

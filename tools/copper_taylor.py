@@ -23,12 +23,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 from rich.console import Console
 from rich.table import Table
 
 from gsph_cli.analysis.observables import bar_length, face_radius
-from gsph_cli.output import read_snapshot
+from gsph_cli.analysis.run_reader import RunReader
+from gsph_cli.analysis.taylor_bar import centre_extents
 
 DECKS = Path(__file__).resolve().parent.parent / "decks"
 LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
@@ -59,8 +59,8 @@ def slug(label: str) -> str:
 
 def run(deck: Path, overrides: list, out: Path, threads: int) -> None:
     """gsph run of one configuration, skipped when `out` holds a finished run of it."""
-    summary = out / "summary.json"
-    if summary.exists() and json.loads(summary.read_text()).get("status") == "completed" \
+    summary = RunReader(out).summary()
+    if summary is not None and summary.get("status") == "completed" \
             and (out / "overrides.json").exists() and json.loads((out / "overrides.json").read_text()) == overrides:
         return
     cmd = [sys.executable, "-m", "gsph_cli.cli", "run", "--quiet", "--threads", str(threads), "--overwrite",
@@ -72,24 +72,18 @@ def run(deck: Path, overrides: list, out: Path, threads: int) -> None:
 
 
 def row(label: str, out: Path) -> list:
-    snaps = sorted(out.glob("snap_*.h5"))
-    first, last = read_snapshot(snaps[0]), read_snapshot(snaps[-1])
-    import tomllib
-    deck = tomllib.loads(last["attrs"]["deck"])
-    summary = json.loads((out / "summary.json").read_text())
+    run = RunReader(out)
+    first, last = run.first(), run.last()
+    deck, summary = last["deck"], run.summary()
     length, radius = bar_length(first, last, deck), face_radius(first, last, deck)
-    x, dx = last["positions"], deck["bodies"][0]["spacing"]
-    axis = 2 if deck["case"]["dimension"] == 3 else 1
-    r = np.hypot(x[:, 0], x[:, 1]) if deck["case"]["dimension"] == 3 else np.abs(x[:, 0])
-    z = x[:, axis]
-    near = z < z.min() + dx
+    centre_length, centre_radius = centre_extents(last, deck)
     face_err = min(radius / FACE_FE[0] - 1.0, radius / FACE_FE[1] - 1.0, key=abs) \
         if not FACE_FE[0] <= radius <= FACE_FE[1] else 0.0
     budget = summary.get("energy_budget", {}).get("fractions", {})
     return [label, str(summary["particles"]), str(summary["steps"]), f"{summary['wall_seconds']['stepping']:.0f}",
             f"{length * 1e3:.2f} ({100 * (length / LENGTH_FE - 1):+.1f}%)",
             f"{radius * 1e3:.2f} ({100 * face_err:+.1f}%)",
-            f"{(z.max() - z.min()) * 1e3:.2f} / {r[near].max() * 1e3:.2f}",
+            f"{centre_length * 1e3:.2f} / {centre_radius * 1e3:.2f}",
             " ".join(f"{100 * budget.get(k, float('nan')):.1f}" for k in
                      ("plastic_work", "numerical_dissipation", "hydrodynamic_heat", "deviatoric_work"))]
 

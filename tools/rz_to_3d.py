@@ -6,11 +6,11 @@ whole body in ParaView.
 """
 
 import argparse
-import tomllib
 from pathlib import Path
 
 from gsph_cli.analysis.revolve import revolve
-from gsph_cli.output import Field, read_snapshot
+from gsph_cli.analysis.run_reader import RunReader, RunReadError
+from gsph_cli.output import Field
 from gsph_cli.output.vtk import write_vtu
 
 
@@ -19,8 +19,11 @@ def main() -> None:
     ap.add_argument("snapshot", type=Path)
     ap.add_argument("-o", "--out", type=Path, default=None, help="default: SNAPSHOT with _3d.vtu")
     args = ap.parse_args()
-    snap = read_snapshot(args.snapshot)
-    deck = tomllib.loads(snap["attrs"]["deck"])
+    try:
+        snap = RunReader.read(args.snapshot)
+    except RunReadError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    deck = snap["deck"]
     if deck["case"].get("geometry") != "rz":
         raise SystemExit(f"{args.snapshot}: not an rz run (case.geometry = {deck['case'].get('geometry')!r})")
     spacing = min(body["spacing"] for body in deck["bodies"])

@@ -1,82 +1,25 @@
 #!/usr/bin/env python3
-"""Observables of a Taylor-bar run, read from its output folder.
+"""Observables of a Taylor-bar run, read from its output folder (gsph_cli.analysis.taylor_bar).
 
-Prints the final bar length and the width of the impact face (3D: its radius), as
-gsph_cli/analysis/observables.py defines them,
-the peak pressure history (every step, from history.csv), the total energy drift, steps, wall time and
-particle-steps per second (from summary.json); draws the final pressure field to
+Prints the final bar length and the width of the impact face (3D and rz: its radius), the
+peak pressure history (every step, from history.csv), the total energy drift, steps, wall
+time and particle-steps per second (from summary.json); draws the final pressure field to
 a PNG if matplotlib is installed.
 
     python tools/taylor_bar.py out/taylor_bar_gsph [--png taylor.png]
 
-The wall is taken as the plane through the origin normal to the bar axis: y in 2D,
-z in 3D (as in decks/taylor_bar_*.toml). A half or quarter model (walls through the axis,
-decks/taylor_bar_copper_3d_quarter.toml) gives the same length and face as the whole bar:
-both are measured along the axis and radially from it, which the symmetry planes keep; its
-particle count and cost are those of the part, and the picture mirrors the part to the
-whole section.
+A half or quarter model (decks/taylor_bar_copper_3d_quarter.toml) gives the whole bar's
+length and face; its particle count and cost are those of the part, and the picture
+mirrors the part to the whole section.
 """
 
 import argparse
-import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from gsph_cli.analysis.observables import bar_length, face_width, initial_face_width
-from gsph_cli.output import read_snapshot
-
-
-def observables(out_dir: Path) -> dict:
-    snaps = sorted(out_dir.glob("snap_*.h5"))
-    if not snaps:
-        raise SystemExit(f"no snapshots in {out_dir}")
-    first, last = read_snapshot(snaps[0]), read_snapshot(snaps[-1])
-    deck = tomllib.loads(last["attrs"]["deck"])
-    dim = deck["case"]["dimension"]
-    spacing = deck["bodies"][0]["spacing"]
-    up = dim - 1  # the bar axis: y in 2D, z in 3D
-    x = last["positions"]
-    rz = deck["case"].get("geometry") == "rz"
-    radius = 0.5 if dim == 3 or rz else 1.0  # 3D and rz report the face radius
-    history = out_dir / "history.csv"
-    if history.exists():  # every step
-        rows = np.genfromtxt(history, delimiter=",", names=True)
-        peaks = list(zip(rows["time"], rows["max_pressure"]))
-    else:
-        peaks = [(read_snapshot(s)["time"], float(read_snapshot(s)["fields"]["pressure"].max())) for s in snaps]
-    summary = json.loads((out_dir / "summary.json").read_text()) if (out_dir / "summary.json").exists() else {}
-    return {
-        "dimension": dim,
-        "spacing": spacing,
-        "time": last["time"],
-        "length": bar_length(first, last, deck),
-        "length0": bar_length(first, first, deck),
-        "lift_off": float(x[:, up].min() - 0.5 * spacing),
-        "face": radius * face_width(first, last, deck),
-        "face0": radius * initial_face_width(first, last, deck),
-        "face_kind": "width" if dim == 2 and not rz else "radius",
-        "peaks": peaks,
-        "summary": summary,
-        "symmetry": symmetry_planes(deck),
-        "positions": x,
-        "pressure": last["fields"]["pressure"],
-    }
-
-
-def symmetry_planes(deck: dict) -> list[int]:
-    """The axes a across which the model is mirrored: walls x_a = 0 (through the bar axis,
-    normal to it), which make it a half (one plane) or a quarter (two) of the bar."""
-    dim = deck["case"]["dimension"]
-    planes = []
-    for wall in deck.get("walls", []):
-        normal, point = np.array(wall["normal"], dtype=float), np.array(wall["point"], dtype=float)
-        normal /= np.linalg.norm(normal)
-        a = int(np.argmax(np.abs(normal)))
-        if a != dim - 1 and abs(abs(normal[a]) - 1.0) < 1e-12 and abs(point[a]) < 1e-12:
-            planes.append(a)
-    return sorted(set(planes))
+from gsph_cli.analysis.run_reader import RunReadError
+from gsph_cli.analysis.taylor_bar import taylor_bar_observables
 
 
 def render(obs: dict, png: Path) -> bool:
@@ -112,7 +55,10 @@ def main() -> None:
     ap.add_argument("out_dir", type=Path)
     ap.add_argument("--png", type=Path, default=None, help="picture of the final pressure (default: OUT/pressure.png)")
     args = ap.parse_args()
-    obs = observables(args.out_dir)
+    try:
+        obs = taylor_bar_observables(args.out_dir)
+    except RunReadError as exc:
+        raise SystemExit(f"error: {exc}") from None
     s = obs["summary"]
     print(f"run: {args.out_dir}  (t = {obs['time'] * 1e6:.4g} us)")
     if obs["symmetry"]:

@@ -2,11 +2,9 @@
 """Rewrite the key reference tables in README.md from the schemas (what `gsph keys` and
 `gsph keys --sweep` print)."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from tools.readme_tables import TABLES  # noqa: E402
+from gsph_cli.docs_tables import TABLES
 
 readme = Path(__file__).resolve().parent.parent / "README.md"
 text = readme.read_text()

@@ -17,7 +17,6 @@ from gsph_cli.analysis.observables import face_extent
 PROBE_FIELDS = ("pressure", "density", "internal_energy", "sound_speed", "plastic_strain", "velocity")
 OBSERVABLE_NAMES = ("bar_length", "face_width", "face_radius", "max_pressure", "min_pressure", "kinetic_energy",
                     "wall_force")
-CSV_NAME = "observables.csv"
 _AXES = "xyz"
 # Particle attribute of each probe field (plastic_strain is zero in a fluid).
 _ATTRIBUTE = {"pressure": "p", "density": "rho", "internal_energy": "e", "sound_speed": "c",

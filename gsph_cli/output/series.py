@@ -21,7 +21,6 @@ what it created and raises ``OutputError``; earlier snapshots are untouched.
 from __future__ import annotations
 
 import os
-import re
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -37,6 +36,11 @@ from .atomic import (fsync_dir, fsync_path, open_exclusive, remove_quietly,
                      remove_stale_temps, temp_path)
 from .errors import OutputError, describe
 from .hdf5 import RESERVED_ATTRS, RESERVED_DATASETS, SnapshotInfo, read_snapshot
+from gsph_cli.run_files import PVD as PVD_NAME
+from gsph_cli.run_files import SERIES_RE as _OWNED_RE
+from gsph_cli.run_files import SNAPSHOT_RE as _SNAP_RE
+from gsph_cli.run_files import WRITE_TEST, snapshot_stem
+from gsph_cli.run_files import XDMF as XDMF_NAME
 
 _now = time.monotonic
 
@@ -44,12 +48,6 @@ __all__ = ["Field", "SnapshotSeries", "read_snapshot", "check_writable", "Output
            "FORMATS"]
 
 FORMATS = ("hdf5", "xdmf", "vtu")
-XDMF_NAME = "series.xdmf"
-PVD_NAME = "series.pvd"
-
-_SNAP_RE = re.compile(r"snap_(\d{5,})\.(h5|vtu)")
-_OWNED_RE = re.compile(r"snap_\d{5,}\.(?:h5|vtu)|series\.(?:xdmf|pvd)")
-
 # fsync every file before it is renamed into place (and the folder after the
 # renames), so the index files never point at data still in the page cache
 # after a power loss.  Not needed against kill -9; costs little (see timings).
@@ -89,7 +87,7 @@ def check_writable(out_dir: Path) -> None:
                           out_dir) from exc
     if not out_dir.is_dir():
         raise OutputError(f"output folder {out_dir} exists but is not a folder", out_dir)
-    probe = out_dir / f".gsph-write-test.{os.getpid()}.tmp"
+    probe = out_dir / f".{WRITE_TEST}.{os.getpid()}.tmp"
     try:
         fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
         try:
@@ -348,7 +346,7 @@ class SnapshotSeries:
             raise ValueError(f"duplicate field names: {', '.join(dup)}")
 
         index = self._next
-        stem = f"snap_{index:05d}"
+        stem = snapshot_stem(index)
         drop = set()
         if self._restart_pending:
             drop = {s.index for s in self._h5 if s.time >= time} | {v.index for v in self._vtu if v.time >= time}

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from gsph_cli.post.run_folder import PostError
+from gsph_cli.post.fields import PostError
 
 EXIT_BAD_INPUT = 2
 

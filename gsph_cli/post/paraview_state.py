@@ -11,7 +11,9 @@ body spacing), coloured by a field with its units on the colour bar, at the last
 
 from pathlib import Path
 
-from gsph_cli.post.run_folder import PostError, nearest_snapshot
+from gsph_cli.analysis.run_reader import RunReader
+from gsph_cli.run_files import PVD, XDMF
+from gsph_cli.post.fields import PostError, nearest_snapshot
 
 _TEMPLATE = '''\
 # ParaView state written by gsph view for the run in {run!r}.
@@ -90,9 +92,9 @@ def write_state(run: Path, field: str = "pressure", out: Path | None = None) -> 
     if field not in snap["fields"]:
         raise PostError(f"--field: no field {field!r} in {snap['path'].name}; it has "
                         + ", ".join(sorted(snap["fields"])))
-    series = next((name for name in ("series.xdmf", "series.pvd") if (run / name).exists()), None)
+    series = RunReader(run).series_index()
     if series is None:
-        raise PostError(f"RUN: {run} has neither series.xdmf nor series.pvd (output.formats)")
+        raise PostError(f"RUN: {run} has neither {XDMF} nor {PVD} (output.formats)")
     deck = snap["deck"]
     units = snap["units"].get(field, "")
     script = out if out is not None else run / "view.py"

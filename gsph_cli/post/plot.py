@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gsph_cli.post.run_folder import PostError, field_values, nearest_snapshot, particle_spacing
+from gsph_cli.post.fields import PostError, field_values, nearest_snapshot, particle_spacing
 
 # Units that take an SI prefix on the axes and the colour bar (kg/m^3 and ids do not).
 _PREFIXED = ("Pa", "m", "s")

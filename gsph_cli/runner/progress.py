@@ -14,11 +14,11 @@ from rich.table import Column
 from rich.table import Table
 
 from gsph_cli import __version__
+from gsph_cli.run_files import LOG
 
 _LINE_INTERVAL = 5.0  # seconds between plain progress lines
 _RATE_WINDOW = 10.0  # seconds of recent steps the ETA is estimated from
 _COMPILE_NOTICE_AFTER = 1.0  # a warm-up longer than this is compiling, not loading the cache
-LOG_NAME = "run.log"
 
 
 def _stamp() -> str:
@@ -49,7 +49,7 @@ class RunLog:
         from gsph_cli.output import OutputError
         from gsph_cli.output.errors import describe
 
-        path = Path(out_dir) / LOG_NAME
+        path = Path(out_dir) / LOG
         flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | getattr(os, "O_NOFOLLOW", 0) | (0 if append else os.O_TRUNC)
         try:
             self._file = os.fdopen(os.open(path, flags, 0o644), "a", encoding="utf-8")

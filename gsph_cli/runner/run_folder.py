@@ -16,15 +16,14 @@ from pathlib import Path
 from gsph_cli.output import OutputError
 from gsph_cli.output.atomic import remove_stale_temps, write_text_atomic
 from gsph_cli.output.errors import describe
+from gsph_cli.run_files import MANIFEST, PVD, RUN_FILES_RE, SWEEP_LOG, SWEEP_RESULT, XDMF
 
-MANIFEST = "gsph_run.txt"
 # The sweep's own files beside a point's run (its log and result): not the run's, not foreign.
-SWEEP_FILES = ("point.log", "point.json")
+SWEEP_FILES = (SWEEP_LOG, SWEEP_RESULT)
 _HEADER = "# gsph run {run_id}: the files this run wrote, one a line (gsph run --overwrite deletes exactly these)\n"
 _HEADER_RE = re.compile(r"# gsph run ([0-9a-f]{32})\b")
 # The names a run writes under, whose temporaries (.NAME.<pid>.tmp) a new holder of the lock removes.
-_OWNED_RE = re.compile(r"snap_\d{5,}\.(?:h5|vtu)|series\.(?:xdmf|pvd)|deck\.toml|history\.csv|summary\.json"
-                       r"|failed_state\.h5|observables\.csv|run\.log|gsph_run\.txt|gsph-write-test")
+_OWNED_RE = RUN_FILES_RE
 _TEMP_RE = re.compile(r"\.(.+)\.\d+\.tmp")
 
 
@@ -163,7 +162,7 @@ class RunFolder:
     @staticmethod
     def _index_first(names: list[str]) -> list[str]:
         """The index files before the snapshots, so that they never name a deleted file."""
-        return sorted(names, key=lambda n: not n.startswith("series."))
+        return sorted(names, key=lambda n: n not in (XDMF, PVD))
 
     def _unlink(self, name: str) -> None:
         try:

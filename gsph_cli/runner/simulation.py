@@ -14,7 +14,6 @@ import numpy as np
 
 from gsph_cli import __version__
 from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
-from gsph_cli.analysis.monitor import CSV_NAME as MONITOR_CSV
 from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
@@ -26,6 +25,7 @@ from gsph_cli.output import Field, OutputError, SnapshotSeries
 from gsph_cli.output.atomic import remove_quietly, temp_path, write_text_atomic
 from gsph_cli.output.errors import describe
 from gsph_cli.output.hdf5 import write_hdf5
+from gsph_cli.run_files import DECK, FAILED_STATE, HISTORY, OBSERVABLES_CSV
 from gsph_cli.runner.signals import EXIT_SIGNAL, Interrupted, SignalGuard
 
 # A step that would leave less than this fraction of dt before an output time or
@@ -257,11 +257,11 @@ class Simulation:
         self.dt = 0.0
         self.initial = restart.initial if restart else Totals.of(self.particles)
         shear = case.materials.shear_modulus
-        self.history = History.read(self.out_dir / "history.csv", self.steps, shear) if restart and self.out_dir \
+        self.history = History.read(self.out_dir / HISTORY, self.steps, shear) if restart and self.out_dir \
             else History(shear)
         self.monitor = None
         if Monitor.wanted(case.deck):
-            rows = Monitor.read_rows(self.out_dir / MONITOR_CSV, self.steps) if restart and self.out_dir else None
+            rows = Monitor.read_rows(self.out_dir / OBSERVABLES_CSV, self.steps) if restart and self.out_dir else None
             self.monitor = Monitor(case.deck, case.body_names, rows)
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
@@ -291,10 +291,10 @@ class Simulation:
         deck_text = resolved_deck_text({**self.case.deck, "output": {**self.case.deck["output"],
                                                                      "dir": str(self.out_dir)}})
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        for name in ("deck.toml", "history.csv") + ((MONITOR_CSV,) if self.monitor is not None else ()):
+        for name in (DECK, HISTORY) + ((OBSERVABLES_CSV,) if self.monitor is not None else ()):
             self._claim(self.out_dir / name)
-        write_text_atomic(self.out_dir / "deck.toml", deck_text)
-        self.history.start(self.out_dir / "history.csv")
+        write_text_atomic(self.out_dir / DECK, deck_text)
+        self.history.start(self.out_dir / HISTORY)
         self.attrs = {"deck": deck_text, "gsph_version": __version__, "dimension": self.case.dimension,
                       "units": "SI (m, kg, s, Pa, J/kg)", "initial_totals": self.initial.to_json()}
         if self.run_folder is not None:
@@ -316,9 +316,9 @@ class Simulation:
         if o.precision == "float32":
             fields = [Field(f.name, f.data.astype(np.float32), f.units) if f.data.dtype == np.float64 else f
                       for f in fields]
-        self.history.append(self.out_dir / "history.csv")  # first: it must reach every snapshot's step
+        self.history.append(self.out_dir / HISTORY)  # first: it must reach every snapshot's step
         if self.monitor is not None:  # likewise (a restart keeps its rows up to the snapshot's step)
-            write_text_atomic(self.out_dir / MONITOR_CSV, self.monitor.csv())
+            write_text_atomic(self.out_dir / OBSERVABLES_CSV, self.monitor.csv())
         self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields,
                           vtu=final or self.series.next_index % o.vtu_every == 0)
         self.wall["output"] += time.perf_counter() - t0
@@ -370,7 +370,7 @@ class Simulation:
         positions, fields = snapshot_fields(self.particles, self.case.materials.any_strength)
         pos3 = np.zeros((positions.shape[0], 3))
         pos3[:, :positions.shape[1]] = positions
-        final = self.out_dir / "failed_state.h5"
+        final = self.out_dir / FAILED_STATE
         tmp = temp_path(final)
         self._claim(final)
         try:
@@ -539,7 +539,7 @@ class Simulation:
     def _files_written(self) -> list[str]:
         if self.series is None:
             return []
-        extra = ("deck.toml", "history.csv") + ((MONITOR_CSV,) if self.monitor is not None else ())
+        extra = (DECK, HISTORY) + ((OBSERVABLES_CSV,) if self.monitor is not None else ())
         return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in extra]
 
 

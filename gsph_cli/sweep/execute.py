@@ -21,11 +21,13 @@ import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
+from gsph_cli.analysis.run_reader import RunReader
 from gsph_cli.output.atomic import write_text_atomic
+from gsph_cli.run_files import SUMMARY
+from gsph_cli.run_files import SWEEP_LOG as LOG  # the point process's terminal output (its run writes run.log)
+from gsph_cli.run_files import SWEEP_RESULT as RESULT
 from gsph_cli.sweep.metrics import score
 
-RESULT = "point.json"
-LOG = "point.log"  # the point process's terminal output (its run writes run.log itself)
 FINAL = ("completed", "unstable")
 RUN_EXIT_CODES = (0, 3, 130, 143)  # gsph run: completed, unstable, interrupted by SIGINT / SIGTERM
 _PR_SET_PDEATHSIG = 1  # prctl option, linux/prctl.h
@@ -69,7 +71,7 @@ def run_point(task: dict) -> dict:
         return {"name": task["name"], "overrides": task["overrides"], "status": "not started"}
     folder = Path(task["folder"])
     folder.mkdir(parents=True, exist_ok=True)
-    for stale in (RESULT, "summary.json"):  # a run that fails to start must not be scored by an old summary
+    for stale in (RESULT, SUMMARY):  # a run that fails to start must not be scored by an old summary
         (folder / stale).unlink(missing_ok=True)
     t0 = time.perf_counter()
     with open(folder / LOG, "w") as log:
@@ -79,10 +81,7 @@ def run_point(task: dict) -> dict:
     elapsed = time.perf_counter() - t0
     row = {"name": task["name"], "overrides": task["overrides"], "deck_fingerprint": task["deck_fingerprint"],
            "exit_code": returncode, "process_seconds": elapsed}
-    try:
-        summary = json.loads((folder / "summary.json").read_text())
-    except (OSError, ValueError):
-        summary = None
+    summary = RunReader(folder).summary()
     if summary is None or returncode not in RUN_EXIT_CODES:  # bad input, a crash, or no stepping at all
         return {**row, "status": "failed", "message": _tail(folder / LOG)}
     if "wall_seconds" not in summary:  # interrupted before its first step

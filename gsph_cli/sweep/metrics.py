@@ -9,8 +9,8 @@ from pathlib import Path
 
 from gsph_cli.analysis.errors import riemann_l1
 from gsph_cli.analysis.observables import OBSERVABLES
+from gsph_cli.analysis.run_reader import RunReader
 from gsph_cli.deck.validate import DeckError, DeckIssue
-from gsph_cli.output import read_snapshot
 
 
 def riemann_problem(deck: dict) -> dict:
@@ -45,8 +45,8 @@ def riemann_problem(deck: dict) -> dict:
 def score(folder: Path, deck: dict, metrics: dict) -> dict:
     """The metrics of a completed run in folder: L1_rho, L1_u, L1_p (riemann) or the named
     observables' values."""
-    snaps = sorted(Path(folder).glob("snap_*.h5"))
-    last = read_snapshot(snaps[-1])
+    run = RunReader(folder)
+    last = run.last()
     if metrics["kind"] == "riemann":
         rp = riemann_problem(deck)
         f = last["fields"]
@@ -54,5 +54,5 @@ def score(folder: Path, deck: dict, metrics: dict) -> dict:
         err = riemann_l1(last["positions"][:, 0], f["density"], f["velocity"][:, 0], f["pressure"], last["time"],
                          rp["left"], rp["right"], rp["gamma"], rp["x0"], window)
         return {"L1_rho": err["rho"], "L1_u": err["u"], "L1_p": err["p"]}
-    first = read_snapshot(snaps[0])
+    first = run.first()
     return {name: OBSERVABLES[name](first, last, deck) for name in metrics["names"]}

@@ -3,7 +3,7 @@
 from importlib import resources
 from pathlib import Path
 
-from gsph_cli.post.run_folder import PostError
+from gsph_cli.post.fields import PostError
 
 KINDS = ("shock_tube", "taylor_bar_2d", "taylor_bar_3d", "plate_impact", "disc_impact")
 

@@ -1,48 +1,21 @@
-"""Finding a run's snapshots and fields for the post-processing commands."""
+"""The fields of a snapshot as the post-processing commands show them, and their errors."""
 
-import tomllib
-from pathlib import Path
-
-import h5py
 import numpy as np
 
-from gsph_cli.output import OutputError, read_snapshot
+from gsph_cli.analysis.run_reader import RunReader, RunReadError
 
 
 class PostError(Exception):
     """Bad input to a post-processing command: the message names the option and value."""
 
 
-def snapshot_times(run: Path) -> list[tuple[float, Path]]:
-    """(time, path) of every HDF5 snapshot of a run folder, in time order."""
-    if not run.is_dir():
-        raise PostError(f"RUN: {run} is not a folder (give a run's output folder, e.g. out/sod)")
-    found = []
-    for path in sorted(run.glob("snap_*.h5")):
-        try:
-            with h5py.File(path, "r") as f:
-                found.append((float(f.attrs["time"]), path))
-        except (OSError, KeyError) as exc:
-            raise PostError(f"RUN: cannot read {path}: {exc}") from None
-    if not found:
-        raise PostError(f"RUN: {run} holds no HDF5 snapshots (snap_*.h5; output.formats must include \"hdf5\")")
-    return sorted(found)
-
-
-def nearest_snapshot(run: Path, time: float | None) -> dict:
-    """The snapshot nearest to `time` (the last one when None), read whole."""
-    found = snapshot_times(run)
-    if time is None:
-        path = found[-1][1]
-    else:
-        path = min(found, key=lambda tp: abs(tp[0] - time))[1]
+def nearest_snapshot(run, time: float | None) -> dict:
+    """The snapshot of run folder RUN nearest to `time` (the last one when None); PostError
+    naming RUN when it holds none."""
     try:
-        snap = read_snapshot(path)
-    except OutputError as exc:
+        return RunReader(run).nearest(time)
+    except RunReadError as exc:
         raise PostError(f"RUN: {exc}") from None
-    snap["deck"] = tomllib.loads(snap["attrs"]["deck"])
-    snap["path"] = path
-    return snap
 
 
 def field_values(snap: dict, spec: str) -> tuple[np.ndarray, str, str]:

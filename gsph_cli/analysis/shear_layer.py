@@ -8,12 +8,16 @@ the time integral of that profile. The strip's surfaces y = +-L carry no shear s
 (free surfaces or slip walls), which mirror images of the jump enforce.
 
 Two measures of the final profile: the displacement thickness (model-free) and the nu
-whose Rayleigh profile fits it best (least squares in X).
+whose Rayleigh profile fits it best (least squares in X), from a run's centre line
+(bodies named centre_line*) by shear_viscosity.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
+
+from gsph_cli.analysis.run_reader import RunReader
 
 _erfc = np.vectorize(math.erfc, otypes=[float])
 
@@ -78,3 +82,41 @@ def fit_viscosity(y: np.ndarray, x: np.ndarray, u_jump: float, t: float, half_wi
             lo = a
     log_nu = 0.5 * (lo + hi)
     return math.exp(log_nu), misfit(log_nu)
+
+
+def centre_line_displacement(snaps: list[dict]) -> tuple[float, np.ndarray, np.ndarray]:
+    """(t, y0, X) at the last of a run's snapshots (RunReader.snapshots, in order): the
+    unwrapped x displacement X of each centre-line particle (bodies named centre_line*)
+    against its initial height y0."""
+    deck = snaps[-1]["deck"]
+    names = [b["name"] for b in deck["bodies"]]
+    period = deck["periodic"][0]["max"] - deck["periodic"][0]["min"]
+    first = snaps[0]
+    line = np.isin(first["fields"]["body_id"], [k for k, n in enumerate(names) if n.startswith("centre_line")])
+    ids = first["fields"]["particle_id"][line]
+    x0, y0 = first["positions"][line, 0], first["positions"][line, 1]
+    x_prev, shift = x0.copy(), np.zeros_like(x0)
+    for snap in snaps[1:]:  # unwrap by continuity: a snapshot interval moves less than half a period
+        order = np.argsort(snap["fields"]["particle_id"])
+        k = order[np.searchsorted(snap["fields"]["particle_id"], ids, sorter=order)]
+        x = snap["positions"][k, 0]
+        shift -= period * np.round((x - x_prev) / period)
+        x_prev = x
+    return snaps[-1]["time"], y0, x_prev + shift - x0
+
+
+def shear_viscosity(folder: Path) -> dict:
+    """Displacement thickness and fitted Rayleigh viscosity of a shear run's centre line: the
+    jump U and the strip's stress-free half-width L come from the run's deck. Formatted for
+    compare.py's table."""
+    snaps = list(RunReader(folder).snapshots())
+    t, y0, x = centre_line_displacement(snaps)
+    deck = snaps[-1]["deck"]
+    vx = [b.get("velocity", [0.0])[0] for b in deck["bodies"]]
+    boxes = [b["shape"] for b in deck["bodies"] if b["shape"]["kind"] == "box"]
+    half_width = 0.5 * (max(b["max"][1] for b in boxes) - min(b["min"][1] for b in boxes))
+    u_jump = max(vx) - min(vx)
+    delta = displacement_thickness(y0, x, u_jump, t)
+    nu, rms = fit_viscosity(y0, x, u_jump, t, half_width)
+    return {"delta* [mm]": f"{delta * 1e3:.3f}", "nu(delta*) [m2/s]": f"{nu_from_thickness(delta, t):.4f}",
+            "nu fit [m2/s]": f"{nu:.4f}", "fit rms [mm]": f"{rms * 1e3:.3f}"}
