@@ -57,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="print only errors")
     check = sub.add_parser("check", help="validate a deck and describe the case, without running it")
     deck_args(check)
+    check.add_argument("--threads", type=int, default=None,
+                       help="worker threads of the trial that estimates the cost (default: as gsph run chooses)")
     keys = sub.add_parser("keys", help="print the reference table of every deck key (Markdown)")
     keys.add_argument("--sweep", action="store_true", help="the keys of a sweep file instead")
     sweep = sub.add_parser("sweep", help="run a family of deck variants; score each against its cost")
@@ -91,7 +93,7 @@ def main(argv=None) -> int:
             return run_post_command(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
-            return _check(deck, args.deck, err)
+            return _check(deck, args, err)
         return _run(deck, args, err, guard)
     except DeckError as exc:
         err.print(Text.assemble(("error:", "red"), f" {exc}"))
@@ -129,10 +131,14 @@ def _sweep(args, err: Console) -> int:
     return run_sweep(sweep, args.jobs, args.dask, args.target_error, args.list, console, err)
 
 
-def _check(deck: dict, deck_path: Path, err: Console) -> int:
+def _check(deck: dict, args, err: Console) -> int:
     from gsph_cli.case import build_case
     from gsph_cli.core.integrate import cfl_time_step, update_pressure
+    from gsph_cli.runner.estimate import TRIAL_STEPS, estimate_run
 
+    deck_path = args.deck
+    if not _set_threads(args.threads, err):
+        return EXIT_BAD_INPUT
     case = build_case(deck)
     p = _initial_particles(case, deck_path)
     mt = case.materials
@@ -148,10 +154,12 @@ def _check(deck: dict, deck_path: Path, err: Console) -> int:
         console.print(f"  {line}")
     for b, name in enumerate(case.body_names):
         console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
-    steps, seconds = _trial_estimate(deck, dt)
-    console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {steps:.3g} steps and {seconds:.2g} s of "
-                  f"stepping on this machine (from {TRIAL_STEPS} trial steps: their last dt and their cost "
-                  f"once compiled); output to {case.output.dir}")
+    threads = _default_threads(args, p.n)
+    est = estimate_run(deck, dt)
+    console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {est.steps:.3g} steps and {est.seconds:.2g} s "
+                  f"on {threads} thread(s) once compiled ({est.stepping_seconds:.2g} s stepping, "
+                  f"{est.output_seconds:.2g} s writing {est.snapshots} snapshots; from {TRIAL_STEPS} trial steps "
+                  f"through the run loop); output to {case.output.dir}")
     return EXIT_OK
 
 
@@ -176,31 +184,6 @@ def _describe(case, deck: dict) -> list[str]:
         ghosts.append("the axis mirror")
     return [f"geometry {geometry}; {method}", f"stages: {stages}", f"materials: {materials}",
             f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}"]
-
-
-TRIAL_STEPS = 20
-
-
-def _trial_estimate(deck: dict, dt: float) -> tuple[float, float]:
-    """(steps, stepping seconds) of the whole run, estimated from a trial: the first TRIAL_STEPS
-    steps (no output), timed after the first (which may compile), and t_end over the dt
-    they end with (the opening transient of an impact or a shock sets it)."""
-    import copy
-    import time as _time
-
-    from gsph_cli.case import build_case
-    from gsph_cli.runner.simulation import Simulation
-
-    trial = copy.deepcopy(deck)
-    trial["case"]["t_end"] = min(deck["case"]["t_end"], TRIAL_STEPS * dt)
-    sim = Simulation(build_case(trial), None)
-    sim.run()
-    dts = [row[2] for row in sim.history.rows if row[2] > 0.0]
-    steps_done = len(dts)
-    if steps_done < 2:
-        return deck["case"]["t_end"] / dt, 0.0
-    per_step = sim.wall["stepping"] / steps_done
-    return deck["case"]["t_end"] / dts[-2], per_step * deck["case"]["t_end"] / dts[-2]
 
 
 # Below this many particles a run uses one thread unless told otherwise: the threads'
