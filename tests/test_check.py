@@ -1,13 +1,13 @@
 """gsph check describes the case and estimates its steps and wall time from a trial of its first
 steps through the run loop."""
 
-import json
 import re
 import shutil
 from pathlib import Path
 
 import pytest
 
+from gsph_cli.analysis.run_reader import RunReader
 from gsph_cli.cli import main
 from gsph_cli.runner.estimate import snapshot_count
 
@@ -40,7 +40,7 @@ def test_check_estimates_steps_and_wall_time_of_the_run(tmp_path, capsys):
         found = re.search(r"about ([0-9.e+]+) steps and ([0-9.e+]+) s on (\d+) thread\(s\)", out)
         steps, seconds, threads = float(found[1]), float(found[2]), int(found[3])
         assert main(["run", "--quiet", "--overwrite", "--out", str(tmp_path / "run"), *sets, str(deck)]) == 0
-        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        summary = RunReader(tmp_path / "run").summary()
         wall = summary["wall_seconds"]
         actual = wall["setup"] + wall["stepping"] + wall["output"]
         assert threads == summary["threads"] == 1  # 800 particles: one thread, as gsph run chooses
