@@ -5,7 +5,7 @@ the non-affinity D2min is blind to smooth deformation but sees clumping."""
 import numpy as np
 import pytest
 
-from gsph_cli.analysis.fragments import close_pairs, fragment_sizes, non_affinity
+from gsph_cli.analysis.fragments import bodies_at_end, close_pairs, fragment_sizes, non_affinity
 
 
 def lattice(nx, ny, spacing=1.0, origin=(0.0, 0.0)):
@@ -44,3 +44,25 @@ def test_paired_columns_have_the_exact_non_affinity():
     x1 = x0 + np.c_[delta * (-1.0) ** x0[:, 0], np.zeros(len(x0))]
     interior = (x0.min(axis=1) > 0) & (x0.max(axis=1) < 9)
     assert non_affinity(x0, x1, 1.0)[interior] == pytest.approx(3 * delta ** 2, rel=1e-12)
+
+
+def test_bodies_at_end_match_the_particles_by_id(small_deck, tmp_path):
+    # The snapshots hold the particles in the stepper's order, which it changes: each body's
+    # initial and last positions, read back, are those of the same particles in memory
+    # (in 1D a particle's start names it).
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import load_deck
+    from gsph_cli.runner.simulation import Simulation
+
+    sim = Simulation(build_case(load_deck(small_deck)), tmp_path)
+    p = sim.particles
+    start = dict(zip(p.pid, p.x[:, 0].copy()))
+    sim.run()
+    final = dict(zip(p.pid, p.x[:, 0]))
+    deck, t, bodies = bodies_at_end(tmp_path)
+    assert t == pytest.approx(deck["case"]["t_end"]) and [b[0] for b in bodies] == ["left", "right"]
+    for b, (name, spacing, x0, x1) in enumerate(bodies):
+        ids = sorted(p.pid[p.body == b], key=start.get)  # by initial position
+        order = np.argsort(x0[:, 0])
+        assert spacing == 0.01 and x0[order, 0].tolist() == [start[i] for i in ids]
+        assert x1[order, 0].tolist() == [final[i] for i in ids]

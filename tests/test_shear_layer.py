@@ -6,11 +6,13 @@ import math
 import numpy as np
 import pytest
 
+from gsph_cli.analysis.run_reader import RunReader
+from gsph_cli.analysis.shear_layer import (centre_line_displacement, displacement_thickness, fit_viscosity,
+                                           nu_from_thickness, rayleigh_displacement, shear_viscosity)
 from gsph_cli.case import build_case
 from gsph_cli.deck import resolve
 from gsph_cli.deck.validate import parse_toml
 from gsph_cli.runner.simulation import Simulation
-from gsph_cli.analysis.shear_layer import displacement_thickness, fit_viscosity, nu_from_thickness, rayleigh_displacement
 
 U, T, DY = 254.0, 100e-6, 0.1e-3  # the shear deck's jump, end time and spacing
 Y = np.arange(-5e-3 + DY / 2, 5e-3, DY)  # its centre-line particles
@@ -67,9 +69,10 @@ material = "iron"
 shape = {{ kind = "box", min = [{x0}, {y0}], max = [{x1}, {y1}] }}
 spacing = 0.1e-3
 velocity = [{u}, 0.0]
-carve = {"true" if name.startswith("line") else "false"}
+carve = {"true" if name.startswith("centre_line") else "false"}
 """ for name, x0, x1, y0, y1, u in (("upper", -1.5e-3, 1.5e-3, 0.0, 2e-3, 254.0), ("lower", -1.5e-3, 1.5e-3, -2e-3, 0.0, 0.0),
-                                    ("line_upper", 0.0, 0.1e-3, 0.0, 2e-3, 254.0), ("line_lower", 0.0, 0.1e-3, -2e-3, 0.0, 0.0)))
+                                    ("centre_line_upper", 0.0, 0.1e-3, 0.0, 2e-3, 254.0),
+                                    ("centre_line_lower", 0.0, 0.1e-3, -2e-3, 0.0, 0.0)))
     return resolve(parse_toml(f"""
 [case]
 name = "shear_small"
@@ -89,8 +92,9 @@ max = 1.5e-3
 """))
 
 
-def simulated_viscosity(deck):
-    sim = Simulation(build_case(deck), None)
+def centre_line(deck, out_dir=None):
+    """(y0, X) of the strip's centre line at the end, from the particles in memory."""
+    sim = Simulation(build_case(deck), out_dir)
     p = sim.particles
     line = p.body >= 2
     start = dict(zip(p.pid[line], p.x[line]))
@@ -98,8 +102,27 @@ def simulated_viscosity(deck):
     line = p.body >= 2
     x0 = np.array([start[i] for i in p.pid[line]])
     period = 3e-3  # 0 <= X <= U t = 2.54 mm < period: the wrapped displacement is unambiguous
-    x = (p.x[line, 0] - x0[:, 0] + 0.1 * period) % period - 0.1 * period
-    return fit_viscosity(x0[:, 1], x, U, 10e-6, half_width=2e-3)
+    return x0[:, 1], (p.x[line, 0] - x0[:, 0] + 0.1 * period) % period - 0.1 * period
+
+
+def simulated_viscosity(deck):
+    y0, x = centre_line(deck)
+    return fit_viscosity(y0, x, U, 10e-6, half_width=2e-3)
+
+
+def test_the_run_folder_gives_the_centre_line_of_the_particles(tmp_path):
+    # Read back from the snapshots (unwrapped by continuity), the centre line and its fit are
+    # the ones of the particles in memory; the jump and the half-width come from the deck.
+    deck = shear_strip("gsph", 1)
+    deck["output"]["formats"] = ["hdf5"]
+    y0, x = centre_line(deck, tmp_path)
+    t, y0_read, x_read = centre_line_displacement(list(RunReader(tmp_path).snapshots()))
+    assert t == pytest.approx(10e-6, rel=1e-12)
+    mine, read = np.argsort(y0), np.argsort(y0_read)
+    assert np.array_equal(y0[mine], y0_read[read])
+    assert x_read[read] == pytest.approx(x[mine], abs=1e-12 * U * t)
+    nu, rms = fit_viscosity(y0, x, U, t, half_width=2e-3)
+    assert shear_viscosity(tmp_path)["nu fit [m2/s]"] == f"{nu:.4f}"
 
 
 C0, H = 3630.0, 1.2 * 0.1e-3
