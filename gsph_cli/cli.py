@@ -17,7 +17,7 @@ from rich.text import Text
 
 from gsph_cli import __version__
 from gsph_cli.deck import DeckError, load_deck
-from gsph_cli.run_files import DECK, LOG, MANIFEST, SNAPSHOT_RE, SUMMARY
+from gsph_cli.run_files import DECK, FAILED_STATE, LOG, MANIFEST, SNAPSHOT_RE, SUMMARY
 from gsph_cli.runner.signals import Interrupted, SignalGuard
 
 EXIT_OK = 0
@@ -423,7 +423,7 @@ def _report_instability(d: dict, log) -> None:
                   f"rho = {q['density']:.6g}, P = {q['pressure']:.6g}, e = {q['internal_energy']:.6g}, "
                   f"h = {q['smoothing_length']:.6g}")
     log.error(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
-              f"last snapshot; the failed state is in failed_state.h5")
+              f"last snapshot; the failed state is in {FAILED_STATE}")
 
 
 if __name__ == "__main__":
