@@ -12,7 +12,8 @@ from gsph_cli.core.state import MaterialTable, Particles
 from gsph_cli.core.stepper import GodunovStepper, SchemeConfig
 from gsph_cli.deck import DeckError, DeckIssue
 from gsph_cli.lattice import inside_shape, layout, unit
-from gsph_cli.physics.eos import EOS_CODES, EOS_PARAMETERS, N_EOS_PARAMETERS, eos_energy_from_pressure
+from gsph_cli.materials import N_EOS_PARAMETERS, N_STRENGTH_PARAMETERS, material_rows
+from gsph_cli.physics.eos import eos_energy_from_pressure
 from gsph_cli.physics.kernels import KERNEL_CODES
 
 
@@ -111,25 +112,17 @@ def wall_planes(walls: list) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def material_table(materials: dict) -> MaterialTable:
+    """The table the hot loops read, row by row from the kinds' declared layouts."""
     names = tuple(materials)
     n = len(names)
-    eos = np.zeros(n, dtype=np.int64)
-    par = np.zeros((n, N_EOS_PARAMETERS))
-    shear, yield_stress, hardening = np.zeros(n), np.full(n, np.inf), np.zeros(n)
+    eos, strength = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    par, strength_par = np.zeros((n, N_EOS_PARAMETERS)), np.zeros((n, N_STRENGTH_PARAMETERS))
+    shear = np.zeros(n)
     for k, name in enumerate(names):
-        material = materials[name]
-        spec = {**material["eos"], "density": material.get("density")}
-        code = EOS_CODES[spec["kind"]]
-        eos[k] = code
-        for slot, key in enumerate(EOS_PARAMETERS[code]):
-            par[k, slot] = spec[key]
-        strength = material.get("strength")
-        if strength is not None:
-            shear[k] = strength["shear_modulus"]
-            if strength["kind"] == "von_mises":
-                yield_stress[k] = strength["yield_stress"]
-                hardening[k] = strength["hardening"]
-    return MaterialTable(names, eos, par, shear, yield_stress, hardening)
+        eos[k], row, strength[k], srow, shear[k] = material_rows(materials[name])
+        par[k, :len(row)] = row
+        strength_par[k, :len(srow)] = srow
+    return MaterialTable(names, eos, par, strength, strength_par, shear)
 
 
 def lattice_points(shape: dict, spacing: float, dimension: int, lattice: str = "cubic") -> np.ndarray:

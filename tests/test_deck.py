@@ -82,7 +82,7 @@ BAD_DECKS = [
      "scheme.reconstruction: must be an integer, got 2.0 (number)"),
     (_replace('kernel = "gaussian"', 'kernel = "cubic"'), 'scheme.kernel: must be one of "gaussian", "m4"'),
     (_replace('kind = "ideal_gas"', 'kind = "ideal_gass"'),
-     'materials.gas.eos.kind: must be one of "ideal_gas", "mie_gruneisen", "stiffened_gas", got "ideal_gass"; '
+     'materials.gas.eos.kind: must be one of "ideal_gas", "mie_gruneisen", "stiffened_gas", "tillotson", got "ideal_gass"; '
      'did you mean "ideal_gas"?'),
     (_replace('reconstruction = 2', 'reconstruction = 2\nriemann = "hllc"'),
      'scheme.riemann: must be one of "exact", "two_shock", got "hllc"'),
@@ -186,17 +186,17 @@ def test_solid_defaults(tmp_path):
 
 BAD_SOLIDS = [
     (SOLID.replace('kernel = "m4"', 'kernel = "m4"\nriemann = "exact"'),
-     'scheme.riemann: the exact solver is for ideal gases only; material "iron" has eos "mie_gruneisen"'),
+     'scheme.riemann: the exact solver takes only the eos kinds "ideal_gas"; material "iron" has eos "mie_gruneisen"'),
     (SOLID.replace('density = 7850.0\n', ''), "materials.iron.density: the mie_gruneisen EOS needs the reference"),
     (SOLID.replace('kernel = "m4"', 'kernel = "m4"\ndeviatoric_kernel = "gaussian"'),
      "scheme.deviatoric_kernel: must have the same support radius as scheme.kernel"),
     (SOLID.replace('yield_stress = 0.6e9', 'yield_stress = -1.0'),
      "materials.iron.strength.yield_stress: must be > 0, got -1.0"),
     (SOLID.replace('kind = "von_mises"', 'kind = "tresca"'),
-     'materials.iron.strength.kind: must be one of "elastic", "von_mises", got "tresca"'),
+     'materials.iron.strength.kind: must be one of "elastic", "von_mises", "johnson_cook", got "tresca"'),
     (SMALL_SOD.replace('eos = { kind = "ideal_gas", gamma = 1.4 }',
                        'eos = { kind = "ideal_gas", gamma = 1.4 }\nstrength = { kind = "elastic", shear_modulus = 1.0 }'),
-     "materials.gas.strength: an ideal gas has no strength"),
+     "materials.gas.strength: a gas (ideal_gas) has no strength"),
 ]
 
 

@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 
+from gsph_cli.materials.mie_gruneisen import MG_CAP_DENOMINATOR
 from gsph_cli.physics.eos import (
     EOS_CODES,
     EOS_PARAMETERS,
     IDEAL_GAS,
-    MG_CAP_DENOMINATOR,
     MIE_GRUNEISEN,
     N_EOS_PARAMETERS,
     SOUND_SPEED2_FLOOR,
@@ -94,12 +94,12 @@ def isentropic_c2(code, par, rho, e, rel=1e-5):
 
 
 def test_codes_and_parameter_layout():
-    assert EOS_CODES == {"ideal_gas": 0, "mie_gruneisen": 1, "stiffened_gas": 2}
+    assert EOS_CODES == {"ideal_gas": 0, "mie_gruneisen": 1, "stiffened_gas": 2, "tillotson": 3}
     assert (IDEAL_GAS, MIE_GRUNEISEN, STIFFENED_GAS) == (0, 1, 2)
     assert EOS_PARAMETERS[IDEAL_GAS] == ("gamma",)
     assert EOS_PARAMETERS[MIE_GRUNEISEN] == ("density", "c0", "s", "gamma0")
     assert EOS_PARAMETERS[STIFFENED_GAS] == ("density", "c0", "gamma", "s")
-    assert N_EOS_PARAMETERS == 8
+    assert N_EOS_PARAMETERS == 11  # the Tillotson row
     assert all(len(v) <= N_EOS_PARAMETERS for v in EOS_PARAMETERS.values())
 
 

@@ -11,15 +11,14 @@ from gsph_cli.physics.strength import (
     cauchy_stress,
     deviatoric_stress_rate,
     double_dot,
-    flow_stress,
     j2,
     jaumann_stress_rate,
     longitudinal_wave_speed,
-    radial_return,
     strain_and_spin_rates,
     stress_update,
     von_mises_stress,
 )
+from gsph_cli.materials.von_mises import flow_stress, radial_return
 
 G_IRON = 80e9
 Y_IRON = 0.6e9

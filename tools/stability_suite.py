@@ -18,6 +18,7 @@ import numpy as np
 from gsph_cli.analysis.errors import riemann_l1
 from gsph_cli.case import build_case
 from gsph_cli.deck import load_deck
+from gsph_cli.materials import is_gas
 from gsph_cli.runner.simulation import Simulation
 
 DECKS = Path(__file__).resolve().parent.parent / "decks" / "stability"
@@ -84,7 +85,7 @@ def suite(quick: bool) -> list[Outcome]:
         for variant, overrides in VARIANTS.items():
             p, result = run(deck, spacing + overrides)
             status = "finished" if result.status == "completed" else f"stopped: {result.diagnosis['check']}"
-            gas = np.array([base["materials"][m]["eos"]["kind"] == "ideal_gas" for m in base["materials"]])[p.mat]
+            gas = np.array([is_gas(base["materials"][m]["eos"]["kind"]) for m in base["materials"]])[p.mat]
             positive = bool(np.all(p.rho > 0) and np.all(p.p[gas] >= 0))
             outcomes.append(Outcome(deck.stem, variant, status, measure(deck.stem, p, result), positive,
                                     result.conservation["energy_relative"], result.steps))

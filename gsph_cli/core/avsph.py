@@ -36,7 +36,8 @@ from gsph_cli.core.deviatoric import volumes
 from gsph_cli.core.integrate import update_pressure
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, pair_geometry
 from gsph_cli.core.stepper import GodunovStepper
-from gsph_cli.physics.strength import deviatoric_stress_rate, flow_stress, return_with_work
+from gsph_cli.physics.plasticity import plastic_return
+from gsph_cli.physics.strength import deviatoric_stress_rate
 
 _BLOCK = 256  # particles per block of 3x3 scratch (blocks fixed by n, not by threads)
 
@@ -144,10 +145,11 @@ def advance(n, dt, x0, v0, rho0, e0, tau0, dx, dv, drho, de, dtau, x, v, rho, e,
 
 
 @njit(cache=True, parallel=True)
-def extrapolate_and_yield(n, x0, v0, rho0, e0, tau0, x, v, rho, e, tau, h, h_max, mat, shear_modulus, yield_stress,
-                          hardening, eps_p, w_p):
+def extrapolate_and_yield(n, x0, v0, rho0, e0, tau0, x, v, rho, e, tau, h, h_max, mat, shear_modulus, strength,
+                          strength_par, eps_p, w_p, dt):
     """End of the predictor-corrector step: state^{n+1} = 2 state^{n+1/2} - state^n; h follows
-    the density (h rho^(1/d) constant, the integral of eq 36), capped; von Mises return."""
+    the density (h rho^(1/d) constant, the integral of eq 36), capped; the return of the
+    material's strength kind over the step dt."""
     d = x.shape[1]
     for i in prange(n):
         for q in range(d):
@@ -162,11 +164,10 @@ def extrapolate_and_yield(n, x0, v0, rho0, e0, tau0, x, v, rho, e, tau, h, h_max
                 tau[i, q, s] = 2.0 * tau[i, q, s] - tau0[i, q, s]
         k = mat[i]
         if shear_modulus[k] > 0.0:
-            y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
-            if y < np.inf:
-                d_eps_p, w = return_with_work(tau[i], y, shear_modulus[k], hardening[k], rho[i])
-                eps_p[i] += d_eps_p
-                w_p[i] += w
+            d_eps_p, w = plastic_return(strength[k], strength_par[k], shear_modulus[k], tau[i], eps_p[i], w_p[i],
+                                        rho[i], dt)
+            eps_p[i] += d_eps_p
+            w_p[i] += w
 
 
 class ArtificialViscosityStepper(GodunovStepper):
@@ -229,7 +230,7 @@ class ArtificialViscosityStepper(GodunovStepper):
                 self.de_dt, self.dtau_dt, x, v, rho, e, tau)
         # ... and the step ends at twice the half step.
         extrapolate_and_yield(n, s0["x"], s0["v"], s0["rho"], s0["e"], s0["tau"], x, v, rho, e, tau, b["h"],
-                              self.h_max, b["mat"], mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p, p.w_p)
+                              self.h_max, b["mat"], mt.shear_modulus, mt.strength, mt.strength_par, p.eps_p, p.w_p, dt)
         update_pressure(n, p.mat, mt.eos, mt.par, rho, e, b["p"], b["c"])
         t0 = self.times.add("avsph", t0)
         if self.boundaries is not None:

@@ -13,15 +13,13 @@ geometry (dW/dr, n_ij) comes from the neighbour search, or from the predicted po
 of eq (29) when the deviatoric kernel differs.
 """
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
 from gsph_cli.physics.axisymmetric import hoop_strain_rate, hoop_stress_acceleration, radius_of
-from gsph_cli.physics.strength import (deviatoric_stress_rate, flow_stress, radial_return, return_with_work,
-                                       stress_update)
+from gsph_cli.physics.plasticity import plastic_return
+from gsph_cli.physics.strength import deviatoric_stress_rate, stress_update
 
 # Particles per block of the loops that need 3x3 scratch: allocated once per block, and
 # blocks fixed by n alone (not by the thread count).
@@ -118,7 +116,7 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
 
 
 @njit(cache=True, parallel=True)
-def half_step_stress(n, grad_v, v, mat, shear_modulus, yield_stress, hardening, eps_p, tau, dt, rz, radius,
+def half_step_stress(n, grad_v, v, mat, shear_modulus, strength, strength_par, eps_p, w_p, tau, dt, rz, radius,
                      tau_half):
     """time_integration = "hancock": the stress of the deviatoric force, predicted to t + dt/2,
     tau_h = tau^n + (dt/2) tau_dot(tau^n, L^n) (eqs 31-32 over half a step) and returned to the
@@ -142,7 +140,7 @@ def half_step_stress(n, grad_v, v, mat, shear_modulus, yield_stress, hardening, 
                     L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, 0.5 * dt, tau_half[i])
-                trial_return(tau_half[i], yield_stress[k], hardening[k], G, eps_p[i])
+                trial_return(tau_half[i], strength[k], strength_par[k], G, eps_p[i], w_p[i], 0.5 * dt)
             else:
                 for a in range(3):
                     for b in range(3):
@@ -150,20 +148,21 @@ def half_step_stress(n, grad_v, v, mat, shear_modulus, yield_stress, hardening, 
 
 
 @njit(cache=True, inline="always")
-def trial_return(tau, yield_stress0, hardening, G, eps_p):
-    """Radial return of a predicted stress onto the current yield surface, eps_p unchanged."""
-    y = flow_stress(yield_stress0, hardening, eps_p)
-    if y < math.inf:
-        radial_return(tau, y, G, hardening)
+def trial_return(tau, strength, strength_par, G, eps_p, w_p, dt):
+    """Return of a predicted stress onto the current yield surface (the strength kind's return
+    map over the prediction's interval dt), eps_p and w_p unchanged (the work is not booked:
+    rho = 1)."""
+    plastic_return(strength, strength_par, G, tau, eps_p, w_p, 1.0, dt)
 
 
 @njit(cache=True, parallel=True)
-def return_predictor(n, mat, shear_modulus, yield_stress, hardening, eps_p, tau_half):
-    """trial_return of every particle's predicted stress (the kernel-switch path of "hancock")."""
+def return_predictor(n, mat, shear_modulus, strength, strength_par, eps_p, w_p, dt, tau_half):
+    """trial_return of every particle's stress predicted over dt (the kernel-switch path of
+    "hancock")."""
     for i in prange(n):
         k = mat[i]
         if shear_modulus[k] > 0.0:
-            trial_return(tau_half[i], yield_stress[k], hardening[k], shear_modulus[k], eps_p[i])
+            trial_return(tau_half[i], strength[k], strength_par[k], shear_modulus[k], eps_p[i], w_p[i], dt)
 
 
 @njit(cache=True, parallel=True)
@@ -274,14 +273,14 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 
 @njit(cache=True, parallel=True)
 def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, hoop, dt, e,
-                              mat, shear_modulus, yield_stress, hardening, tau_spin, rz, radius, tau, eps_p, w_p,
+                              mat, shear_modulus, strength, strength_par, tau_spin, rz, radius, tau, eps_p, w_p,
                               w_dev):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
-    the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
-    (section 6.2, after eq 34). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
+    the time-centred velocity, then the return onto the yield surface of the material's
+    strength kind (section 6.2, after eq 34: von Mises onto Y = Y0 + H eps_p). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
     paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
-    updated in place. w_p accumulates the plastic work of the returns (return_with_work), w_dev
+    updated in place. w_p accumulates the plastic work of the returns (the strength kind's return map), w_dev
     the work put into e here (the energy budget's split by stage). In rz
     the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
     L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
@@ -303,8 +302,6 @@ def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nb
                     L[2, 2] = hoop_strain_rate(v_tc[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, dt, tau[i])
-                y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
-                if y < math.inf:
-                    d_eps_p, w = return_with_work(tau[i], y, G, hardening[k], rho[i])
-                    eps_p[i] += d_eps_p
-                    w_p[i] += w
+                d_eps_p, w = plastic_return(strength[k], strength_par[k], G, tau[i], eps_p[i], w_p[i], rho[i], dt)
+                eps_p[i] += d_eps_p
+                w_p[i] += w

@@ -10,7 +10,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.physics.eos import IDEAL_GAS
+from gsph_cli.materials import GAS_CODES
+from gsph_cli.physics.eos import eos_is_gas
 
 OK = 0
 NOT_FINITE = 1
@@ -52,7 +53,7 @@ def _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
         return DENSITY
     if h[i] <= 0.0:
         return SMOOTHING_LENGTH
-    if e[i] < 0.0 and mat_eos[mat[i]] == IDEAL_GAS:
+    if e[i] < 0.0 and eos_is_gas(mat_eos[mat[i]]):
         return INTERNAL_ENERGY
     for a in range(domain_lo.shape[0]):
         if x[i, a] < domain_lo[a] or x[i, a] > domain_hi[a]:
@@ -85,7 +86,7 @@ def offending_particles(check: int, p, mat_eos, domain) -> np.ndarray:
     elif check == SMOOTHING_LENGTH:
         bad = p.h <= 0.0
     elif check == INTERNAL_ENERGY:
-        bad = (p.e < 0.0) & (mat_eos[p.mat] == IDEAL_GAS)
+        bad = (p.e < 0.0) & np.isin(mat_eos[p.mat], GAS_CODES)
     elif check == DOMAIN:
         lo, hi = domain
         bad = ((p.x < lo) | (p.x > hi)).any(axis=1)

@@ -15,7 +15,7 @@ from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, mirror_entry
 from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressure, hancock_left_state,
                                              hancock_right_state, muscl_left_state, muscl_right_state,
                                              van_leer_slope)
-from gsph_cli.physics.eos import IDEAL_GAS, eos_shock_parameters
+from gsph_cli.physics.eos import eos_is_gas, eos_shock_parameters
 from gsph_cli.physics.axisymmetric import (acoustic_mean_pressure, hoop_density_rate, hoop_pressure_acceleration,
                                             hoop_strain_rate, pair_dissipation_radius, pair_radius)
 from gsph_cli.physics.gradient_correction import moment_inverse
@@ -126,12 +126,12 @@ def _riemann_star(solver, eos_l, par_l, rho_l, u_l, p_l, c_l, eos_r, par_r, rho_
 
     The two-shock solver may return P* < 0 for separating states: real tension between
     solids, but a gas cannot pull, so P* is floored at 0 when either side is a gas."""
-    if solver == RIEMANN_EXACT:
+    if solver == RIEMANN_EXACT:  # only kinds that declare "exact", whose row starts with gamma (deck check)
         return exact_ideal_gas(rho_l, u_l, p_l, par_l[0], rho_r, u_r, p_r, par_r[0])
     a_l, big_a_l = eos_shock_parameters(eos_l, par_l, rho_l, p_l, c_l)
     a_r, big_a_r = eos_shock_parameters(eos_r, par_r, rho_r, p_r, c_r)
     p_star, u_star = two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r)
-    if p_star < 0.0 and (eos_l == IDEAL_GAS or eos_r == IDEAL_GAS):
+    if p_star < 0.0 and (eos_is_gas(eos_l) or eos_is_gas(eos_r)):
         p_star = 0.0
     return p_star, u_star
 
@@ -176,13 +176,13 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
     if half_step:
         rec = _hancock_pair(i, j, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
                             rho_h, p_h, v_h)
-        if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
-                       rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
+        if _admissible(rec, rho[i], p[i], eos_is_gas(mat_eos[mat[i]]),
+                       rho[j], p[j], eos_is_gas(mat_eos[mat[j]])):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     elif order == 2:
         rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
-        if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
-                       rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
+        if _admissible(rec, rho[i], p[i], eos_is_gas(mat_eos[mat[i]]),
+                       rho[j], p[j], eos_is_gas(mat_eos[mat[j]])):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     ka, kb = mat[i], mat[j]
     p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],

@@ -40,14 +40,15 @@ class Particles:
 
 @dataclass(frozen=True)
 class MaterialTable:
-    """Material k: EOS code eos[k] with parameters par[k, :] (layout in physics.eos)."""
+    """Material k: EOS code eos[k] with parameters par[k, :], strength code strength[k] with
+    parameters strength_par[k, :] (codes and row layouts in gsph_cli.materials)."""
 
     names: tuple[str, ...]
     eos: np.ndarray  # (n_mat,) int64
     par: np.ndarray  # (n_mat, N_EOS_PARAMETERS) float64
+    strength: np.ndarray  # (n_mat,) int64, 0 = no strength
+    strength_par: np.ndarray  # (n_mat, N_STRENGTH_PARAMETERS) float64
     shear_modulus: np.ndarray  # (n_mat,) [Pa], 0 = no strength
-    yield_stress: np.ndarray  # (n_mat,) [Pa], inf = elastic
-    hardening: np.ndarray  # (n_mat,) [Pa]
 
     @property
     def any_strength(self) -> bool:

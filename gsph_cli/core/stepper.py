@@ -240,8 +240,8 @@ class GodunovStepper:
                     hoop_accelerations(n, b["tau"], rho, b["radius"], self.hoop)
                     self.acc_dev[:, 0] += self.hoop
                 if not self.kernel_switch:
-                    half_step_stress(n, grads[2], v, mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p,
-                                     b["tau"], dt, self.rz, b["radius"], b["tau_new"])
+                    half_step_stress(n, grads[2], v, mat, mt.shear_modulus, mt.strength, mt.strength_par, p.eps_p,
+                                     p.w_p, b["tau"], dt, self.rz, b["radius"], b["tau_new"])
             half_step_states(n, dt, v, rho, pres, c, grads[1], grads[2], self.acc_dev, self.rz, b["radius"], *half)
             for f, kind in zip(half, ("scalar", "scalar", "vector")):
                 self._refresh(f, kind)
@@ -307,7 +307,8 @@ class GodunovStepper:
             if s.half_step:
                 stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, 0.5 * dt, self.rz,
                                  b["radius"], tau_new)
-                return_predictor(n, mat, mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p, tau_new)
+                return_predictor(n, mat, mt.shear_modulus, mt.strength, mt.strength_par, p.eps_p, p.w_p, 0.5 * dt,
+                                 tau_new)
         if not s.half_step:
             stress_predictor(n, v, vol, first, count, nbr, geo, mat, mt.shear_modulus, tau, dt, self.rz, b["radius"],
                              tau_new)
@@ -321,5 +322,5 @@ class GodunovStepper:
         self._refresh(v_half, "vector")
         self._refresh(v_tc, "vector")
         work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, self.hoop,
-                                  dt, p.e, mat, mt.shear_modulus, mt.yield_stress, mt.hardening,
+                                  dt, p.e, mat, mt.shear_modulus, mt.strength, mt.strength_par,
                                   tau_new if s.half_step else tau, self.rz, b["radius"], tau, p.eps_p, p.w_p, p.w_dev)

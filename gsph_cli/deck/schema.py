@@ -20,6 +20,7 @@ from gsph_cli.deck.spec import (
 from gsph_cli.analysis.monitor import OBSERVABLE_NAMES, PROBE_FIELDS
 from gsph_cli.physics.kernels import KERNEL_CODES
 from gsph_cli.lattice import LATTICES
+from gsph_cli.materials import EOS_KINDS, deck_strength_kinds, supports
 
 
 def folder(v):
@@ -66,9 +67,9 @@ SCHEME = Section(
                          default=1.0, check=at_least(0.0)),
         "riemann": Value("str", "Riemann solver for P* and v*: exact iterative (ideal gases only) or "
                          "Dukowicz's two-shock (any EOS).", choices=("exact", "two_shock"),
-                         default=Derived("exact if every material is an ideal gas, else two_shock",
+                         default=Derived("exact if every material's EOS supports it (ideal gases), else two_shock",
                                          lambda root, path: "exact" if all(
-                                             m["eos"]["kind"] == "ideal_gas" for m in root["materials"].values())
+                                             supports(m["eos"]["kind"], "exact") for m in root["materials"].values())
                                          else "two_shock")),
         "reconstruction": Value("int", "Order of the Riemann states: 1 = particle values, 2 = MUSCL with the "
                                 "van Leer limiter (eqs 22-26).", default=2, choices=(1, 2)),
@@ -106,54 +107,16 @@ SCHEME = Section(
     required=False,
 )
 
-IDEAL_GAS = Section(
-    "Ideal gas, P = (gamma - 1) rho e.",
-    {"gamma": Value("float", "Ratio of specific heats.", check=greater(1.0))},
-)
-
-MIE_GRUNEISEN = Section(
-    "Mie-Grueneisen solid on the linear Us = c0 + s up Hugoniot (closed form; see physics/eos.py).",
-    {
-        "c0": Value("float", "Bulk sound speed at rest (Hugoniot intercept).", unit="m/s", check=greater(0.0)),
-        "s": Value("float", "Hugoniot slope dUs/dup.", check=at_least(0.0)),
-        "gamma0": Value("float", "Grueneisen coefficient.", check=at_least(0.0)),
-    },
-)
-
-STIFFENED_GAS = Section(
-    "Stiffened gas in Howell & Ball's form, P = c0^2 (rho - rho0) + (gamma - 1) rho e.",
-    {
-        "c0": Value("float", "Sound speed at rest.", unit="m/s", check=greater(0.0)),
-        "gamma": Value("float", "Grueneisen-like coefficient gamma.", check=greater(1.0)),
-        "s": Value("float", "Hugoniot slope dUs/dup (used by the two-shock solver).", default=1.0,
-                   check=at_least(0.0)),
-    },
-)
-
-ELASTIC = Section(
-    "Isotropic elasticity, no yield.",
-    {"shear_modulus": Value("float", "Shear modulus G.", unit="Pa", check=greater(0.0))},
-)
-
-VON_MISES = Section(
-    "Elastic-perfectly plastic von Mises (radial return), optionally with linear isotropic hardening.",
-    {
-        "shear_modulus": Value("float", "Shear modulus G.", unit="Pa", check=greater(0.0)),
-        "yield_stress": Value("float", "Initial yield stress Y0.", unit="Pa", check=greater(0.0)),
-        "hardening": Value("float", "Linear hardening modulus H: Y = Y0 + H * plastic strain.", unit="Pa",
-                           default=0.0, check=at_least(0.0)),
-    },
-)
-
 MATERIAL = Section(
     "A material: an equation of state and, for a solid, optionally a strength model.",
     {
         "density": Value("float", "Reference density rho0 (required by the solid EOS; default density of "
                          "its bodies).", unit="kg/m^3", default=None, check=greater(0.0)),
-        "eos": Variant("Equation of state, chosen by `kind`.",
-                       {"ideal_gas": IDEAL_GAS, "mie_gruneisen": MIE_GRUNEISEN, "stiffened_gas": STIFFENED_GAS}),
-        "strength": Variant("Strength model, chosen by `kind`; without it the material is a fluid and skips "
-                            "the deviatoric stage.", {"elastic": ELASTIC, "von_mises": VON_MISES}, required=False),
+        "eos": Variant("Equation of state, chosen by `kind` (one module of gsph_cli/materials each).",
+                       {name: kind.section for name, kind in EOS_KINDS.items()}),
+        "strength": Variant("Strength model, chosen by `kind` (one module of gsph_cli/materials each); without it "
+                            "the material has no strength and skips the deviatoric stage.", deck_strength_kinds(),
+                            required=False),
     },
 )
 

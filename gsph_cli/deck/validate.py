@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from gsph_cli.deck.schema import DECK
 from gsph_cli.deck.spec import Derived, NamedTables, Section, TableArray, Value, Variant
+from gsph_cli.materials import EOS_KINDS, is_gas, material_rules, supports
 from gsph_cli.physics.kernels import KERNEL_CODES, SUPPORT
 
 
@@ -408,6 +409,17 @@ def _check_velocity_field(field: dict | None, dim: int, path: tuple, r: _Resolve
         r.fail(path + ("omega",), f"in 2D only wz may be non-zero, got {show(field['omega'])}")
 
 
+def _check_material(material: dict, path: tuple, r: _Resolver) -> None:
+    """The rules of a material's EOS and strength kinds (gsph_cli.materials)."""
+    kind = EOS_KINDS[material["eos"]["kind"]]
+    if "density" in kind.row and material.get("density") is None:
+        r.fail(path + ("density",), f"the {kind.name} EOS needs the reference density")
+    if kind.gas and "strength" in material:
+        r.fail(path + ("strength",), f"a gas ({kind.name}) has no strength; give the material a solid EOS")
+    for sub, message in material_rules(material):
+        r.fail(path + sub, message)
+
+
 def _check_consistency(deck: dict, r: _Resolver) -> None:
     """Rules that tie several keys together."""
     dim = deck["case"]["dimension"]
@@ -467,19 +479,14 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
         material = materials.get(body["material"])
         if body.get("density") is None and material is not None:
             r.fail(path + ("density",), "required: the body's material has no reference density")
-        if (material is not None and material["eos"]["kind"] == "ideal_gas"
-                and body.get("pressure") is None and body.get("internal_energy") is None):
-            r.fail(path + ("pressure",), "a gas body needs pressure or internal_energy")
-        if body.get("pressure") is not None and body["pressure"] < 0.0 and material is not None \
-                and material["eos"]["kind"] == "ideal_gas":
-            r.fail(path + ("pressure",), f"an ideal gas cannot be in tension, got {show(body['pressure'])}")
+        if material is not None and is_gas(material["eos"]["kind"]):
+            if body.get("pressure") is None and body.get("internal_energy") is None:
+                r.fail(path + ("pressure",), "a gas body needs pressure or internal_energy")
+            elif body.get("pressure") is not None and body["pressure"] < 0.0:
+                r.fail(path + ("pressure",), f"a gas ({material['eos']['kind']}) cannot be in tension, "
+                                             f"got {show(body['pressure'])}")
     for name, material in materials.items():
-        path = ("materials", name)
-        solid = material["eos"]["kind"] != "ideal_gas"
-        if solid and material.get("density") is None:
-            r.fail(path + ("density",), f"the {material['eos']['kind']} EOS needs the reference density")
-        if not solid and "strength" in material:
-            r.fail(path + ("strength",), "an ideal gas has no strength; give the material a solid EOS")
+        _check_material(material, ("materials", name), r)
     if SUPPORT[KERNEL_CODES[scheme["kernel"]]] != SUPPORT[KERNEL_CODES[scheme["deviatoric_kernel"]]]:
         r.fail(("scheme", "deviatoric_kernel"),
                f"must have the same support radius as scheme.kernel ({show(scheme['kernel'])}: "
@@ -526,11 +533,12 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
                     shape["min"][per["axis"]] < per["min"] - 1e-12 * period
                     or shape["max"][per["axis"]] > per["max"] + 1e-12 * period):
                 r.fail(("bodies", b, "shape"), f"reaches outside periodic.{k} [{per['min']:g}, {per['max']:g})")
-    if scheme["riemann"] == "exact":
-        for name, material in materials.items():
-            if material["eos"]["kind"] != "ideal_gas":
-                r.fail(("scheme", "riemann"), f"the exact solver is for ideal gases only; material {show(name)} "
-                                              f"has eos {show(material['eos']['kind'])}")
+    for name, material in materials.items():
+        if not supports(material["eos"]["kind"], scheme["riemann"]):
+            ok = [k for k in EOS_KINDS if supports(k, scheme["riemann"])]
+            r.fail(("scheme", "riemann"), f"the {scheme['riemann']} solver takes only the eos kinds "
+                                          f"{', '.join(map(show, ok))}; material {show(name)} "
+                                          f"has eos {show(material['eos']['kind'])}")
     every = deck["output"]["every"]
     if every > 0 and deck["case"]["t_end"] / every > MAX_SNAPSHOTS:
         r.fail(("output", "every"), f"would write {deck['case']['t_end'] / every:.3g} snapshots (at most "

@@ -83,7 +83,7 @@ import math
 
 from numba import njit
 
-from gsph_cli.physics.eos import ideal_gas_sound_speed
+from gsph_cli.materials.ideal_gas import ideal_gas_sound_speed
 
 #: Target relative accuracy of p* (Toro's CHA tolerance, eq. 4.45); see
 #: NEWTON_STEP_RTOL for how the stopping test achieves it.

@@ -10,6 +10,7 @@ from pathlib import Path
 from gsph_cli.analysis.errors import riemann_l1
 from gsph_cli.analysis.observables import OBSERVABLES
 from gsph_cli.deck.validate import DeckError, DeckIssue
+from gsph_cli.materials import supports
 from gsph_cli.output import read_snapshot
 
 
@@ -25,7 +26,7 @@ def riemann_problem(deck: dict) -> dict:
     else:
         left, right = sorted(bodies, key=lambda b: b["shape"]["min"][0])
         eos = [deck["materials"][b["material"]]["eos"] for b in (left, right)]
-        if any(e["kind"] != "ideal_gas" for e in eos) or eos[0]["gamma"] != eos[1]["gamma"]:
+        if any(not supports(e["kind"], "exact") for e in eos) or eos[0]["gamma"] != eos[1]["gamma"]:
             fail.append("both bodies must be one ideal gas")
         elif left["shape"]["kind"] != "box" or right["shape"]["kind"] != "box" or \
                 left["shape"]["max"][0] != right["shape"]["min"][0]:
