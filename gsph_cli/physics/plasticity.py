@@ -5,6 +5,8 @@ return map); ``plastic_return`` is one hand-written if/elif over the registered 
 (tests/test_materials.py checks that every registered kind is in it).
 """
 
+import math
+
 from numba import njit
 
 from gsph_cli.materials import elastic, johnson_cook, no_strength, von_mises
@@ -19,7 +21,8 @@ JOHNSON_COOK = johnson_cook.CODE
 def plastic_return(code, par, shear_modulus, tau, eps_p, w_p, rho, dt):
     """Return the trial deviator ``tau`` (3x3, in place) onto the kind's yield surface at plastic
     strain eps_p and plastic work w_p [J/kg], over an increment of duration dt; returns
-    (d_eps_p, w), w the plastic work per unit mass of the increment. Unknown code: untouched."""
+    (d_eps_p, w), w the plastic work per unit mass of the increment. Unknown code: tau untouched,
+    (NaN, NaN)."""
     if code == VON_MISES:
         return von_mises.return_map(par, shear_modulus, tau, eps_p, w_p, rho, dt)
     if code == JOHNSON_COOK:
@@ -28,4 +31,4 @@ def plastic_return(code, par, shear_modulus, tau, eps_p, w_p, rho, dt):
         return elastic.return_map(par, shear_modulus, tau, eps_p, w_p, rho, dt)
     if code == NO_STRENGTH:
         return no_strength.return_map(par, shear_modulus, tau, eps_p, w_p, rho, dt)
-    return 0.0, 0.0
+    return math.nan, math.nan
