@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.analysis.exact_riemann import sample_riemann, star_state, wave_positions
-from gsph_cli.physics.eos import ideal_gas_sound_speed
+from gsph_cli.materials.ideal_gas import ideal_gas_sound_speed
 from gsph_cli.physics.riemann import (
     MAX_NEWTON_ITER,
     PRESSURE_RTOL,

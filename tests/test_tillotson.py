@@ -134,3 +134,61 @@ def test_two_shock_parameters_and_hugoniot_slope():
     # the deck's s = 1.445 is the tool's least-squares slope over up <= 3 km/s
     c0_fit, s_fit, _ = fit(AL, 3000.0)
     assert c0_fit == c0 and round(s_fit, 3) == 1.445
+
+
+def test_plate_impact_reaches_the_tillotson_hugoniot():
+    """Strengthless aluminium plates at +-1550 m/s (1D, second order): the shocked plateau is the
+    Rankine-Hugoniot state of the Tillotson EOS itself (P(rho, E) with E = P (1/rho0 - 1/rho)/2, solved
+    for up = 1550 m/s: rho 3397.7, P 31.59 GPa, E = up^2/2), not that of the two-shock solver's linear
+    fit. Measured: E to 1.4e-4, the lattice density m/dx +0.23%, the continuity density -0.49% (the
+    method's continuity-density offset behind shocks, README "First order and density"), and so P
+    -2.3% (dP/P = 4.6 drho/rho on this Hugoniot)."""
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import resolve
+    from gsph_cli.deck.validate import parse_toml
+    from gsph_cli.runner.simulation import Simulation
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+    from tillotson_hugoniot import hugoniot
+    up = 1550.0
+    lo, hi = RHO0 * 1.0001, RHO0 * 1.6
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if hugoniot(AL, mid)[1] < up else (lo, mid)
+    rho_h = 0.5 * (lo + hi)
+    p_h = hugoniot(AL, rho_h)[0]
+    # the two-shock solver's law, rho0 (c0 + s up) up = 31.46 GPa, is within the fit's 0.72 % in Us
+    assert p_h == pytest.approx(RHO0 * (math.sqrt(A / RHO0) + 1.445 * up) * up, rel=7.2e-3)
+    eos = "{ kind = \"tillotson\", A = 75.2e9, B = 65e9, E0 = 5e6, E_iv = 3e6, E_cv = 13.9e6, a = 0.5, " \
+          "b = 1.63, alpha = 5.0, beta = 5.0, s = 1.445 }"
+    deck = resolve(parse_toml(f"""
+[case]
+name = "plates"
+dimension = 1
+t_end = 0.8e-6
+[scheme]
+reconstruction = 2
+[materials.al]
+density = 2700.0
+eos = {eos}
+[[bodies]]
+material = "al"
+shape = {{ kind = "box", min = [-0.01], max = [0.0] }}
+spacing = 5e-5
+velocity = [{up}]
+[[bodies]]
+material = "al"
+shape = {{ kind = "box", min = [0.0], max = [0.01] }}
+spacing = 5e-5
+velocity = [{-up}]
+"""))
+    sim = Simulation(build_case(deck), None)
+    result = sim.run()
+    assert result.status == "completed"
+    p = sim.particles
+    plateau = (p.x[:, 0] > 1.0e-3) & (p.x[:, 0] < 3.5e-3)
+    assert np.abs(p.v[plateau, 0]).max() < 0.01 * up  # at rest behind the shock
+    assert p.e[plateau].mean() == pytest.approx(0.5 * up * up, rel=1e-3)
+    xs = np.sort(p.x[plateau, 0])
+    assert p.m[plateau].mean() * (len(xs) - 1) / (xs[-1] - xs[0]) == pytest.approx(rho_h, rel=4e-3)
+    assert p.rho[plateau].mean() == pytest.approx(rho_h, rel=8e-3)
+    assert p.p[plateau].mean() == pytest.approx(p_h, rel=3e-2)

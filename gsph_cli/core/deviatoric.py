@@ -278,9 +278,10 @@ def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nb
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
     the time-centred velocity, then the return onto the yield surface of the material's
-    strength kind (section 6.2, after eq 34: von Mises onto Y = Y0 + H eps_p). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
-    paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
-    updated in place. w_p accumulates the plastic work of the returns (the strength kind's return map), w_dev
+    strength kind (section 6.2, after eq 34: von Mises onto Y = Y0 + H eps_p). tau_spin, the
+    stress of the Jaumann terms, is tau^n itself (the paper) or the half-step stress
+    (time-centred, "hancock"). The work reads tau~ only, so tau is updated in place. w_p
+    accumulates the plastic work of the returns (the strength kind's return map), w_dev
     the work put into e here (the energy budget's split by stage). In rz
     the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
     L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
