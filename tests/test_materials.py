@@ -8,6 +8,8 @@ import pytest
 
 from gsph_cli import materials
 from gsph_cli.case import material_table
+from gsph_cli.cli import main
+from gsph_cli.deck import DeckError, load_deck
 from gsph_cli.deck.schema import MATERIAL
 from gsph_cli.materials import EOS_KINDS, EOS_MODULES, N_EOS_PARAMETERS, N_STRENGTH_PARAMETERS, STRENGTH_KINDS, \
     STRENGTH_MODULES
@@ -128,3 +130,47 @@ def test_material_table_rows_follow_the_declared_layouts():
         assert np.array_equal(table.strength_par[k, :len(STRENGTH_KINDS[s].row)],
                               [sample[key] for key in STRENGTH_KINDS[s].row])
         assert table.shear_modulus[k] == sample.get("shear_modulus", 0.0)
+
+
+TILLOTSON_BAR = """
+[case]
+name = "bar"
+dimension = 2
+t_end = 1e-6
+[scheme]
+riemann = "{riemann}"
+[materials.al]
+density = 2700.0
+eos = {{ kind = "tillotson", A = 75.2e9, B = 65e9, E0 = 5e6, E_iv = 3e6, E_cv = {e_cv}, a = 0.5, b = 1.63, alpha = 5.0, beta = 5.0, s = 1.445 }}
+strength = {{ kind = "johnson_cook", shear_modulus = 27e9, A = 0.3e9, B = 0.1e9, n = 0.5, melt_temperature = {t_melt}, specific_heat = 900.0 }}
+[[bodies]]
+material = "al"
+shape = {{ kind = "box", min = [0.0, 0.0], max = [1e-3, 1e-3] }}
+spacing = 1e-4
+"""
+
+
+@pytest.mark.parametrize("values, expected", [
+    (dict(riemann="two_shock", e_cv=2e6, t_melt=900.0),
+     "materials.al.eos.E_cv: must exceed E_iv = 3000000.0 (the blend runs from E_iv to E_cv), got 2000000.0"),
+    (dict(riemann="two_shock", e_cv=13.9e6, t_melt=250.0),
+     "materials.al.strength.melt_temperature: must exceed room_temperature = 293.0, got 250.0"),
+    (dict(riemann="exact", e_cv=13.9e6, t_melt=900.0),
+     'scheme.riemann: the exact solver takes only the eos kinds "ideal_gas"; material "al" has eos "tillotson"'),
+])
+def test_kind_rules_name_the_key(values, expected, tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(TILLOTSON_BAR.format(**values))
+    with pytest.raises(DeckError) as info:
+        load_deck(path)
+    assert expected in str(info.value)
+    assert main(["check", str(path)]) == 2
+
+
+def test_good_kinds_resolve(tmp_path):
+    path = tmp_path / "good.toml"
+    path.write_text(TILLOTSON_BAR.format(riemann="two_shock", e_cv=13.9e6, t_melt=900.0))
+    deck = load_deck(path)
+    strength = deck["materials"]["al"]["strength"]
+    assert (strength["C"], strength["m"], strength["room_temperature"], strength["reference_strain_rate"],
+            strength["taylor_quinney"]) == (0.0, 1.0, 293.0, 1.0, 0.9)
