@@ -13,6 +13,7 @@ import numpy as np
 from gsph_cli.analysis.errors import riemann_l1
 from gsph_cli.case import build_case
 from gsph_cli.deck import load_deck
+from gsph_cli.materials import is_gas
 from gsph_cli.runner.simulation import Simulation
 
 DECKS = Path(__file__).resolve().parents[2] / "decks" / "stability"
@@ -138,5 +139,5 @@ def measure(name: str, p, result, spacing: float = 0.01) -> str:
 
 def positive(deck_data: dict, p) -> bool:
     """Density positive everywhere, and pressure non-negative in the gases."""
-    gas = np.array([deck_data["materials"][m]["eos"]["kind"] == "ideal_gas" for m in deck_data["materials"]])[p.mat]
+    gas = np.array([is_gas(deck_data["materials"][m]["eos"]["kind"]) for m in deck_data["materials"]])[p.mat]
     return bool(np.all(p.rho > 0) and np.all(p.p[gas] >= 0))

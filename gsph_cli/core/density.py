@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_R
-from gsph_cli.physics.eos import IDEAL_GAS
+from gsph_cli.materials import GAS_CODES
 from gsph_cli.physics.kernels import kernel_w
 
 DENSITY_CONTINUITY = 0
@@ -47,8 +47,9 @@ DENSITY_CODES = {"continuity": DENSITY_CONTINUITY, "summation": DENSITY_SUMMATIO
 
 
 def summed_materials(eos: np.ndarray, density: int) -> np.ndarray:
-    """Per material: True where the density is summed (D1): the gases under "summation"."""
-    return (np.asarray(eos) == IDEAL_GAS) & (density == DENSITY_SUMMATION)
+    """Per material: True where the density is summed (D1): the gases (the registry's gas EOS
+    kinds) under "summation"."""
+    return np.isin(np.asarray(eos), GAS_CODES) & (density == DENSITY_SUMMATION)
 
 
 @njit(cache=True, parallel=True)
