@@ -7,9 +7,10 @@ import numpy as np
 
 from gsph_cli.core.avsph import ArtificialViscosityStepper
 from gsph_cli.core.ghosts import Boundaries, Periodic
+from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.core.hydro import RIEMANN_CODES
 from gsph_cli.core.state import MaterialTable, Particles
-from gsph_cli.core.stepper import GodunovStepper, SchemeConfig
+from gsph_cli.core.stepper import SchemeConfig
 from gsph_cli.deck import DeckError, DeckIssue
 from gsph_cli.lattice import inside_shape, layout, unit
 from gsph_cli.physics.eos import EOS_CODES, EOS_PARAMETERS, N_EOS_PARAMETERS, eos_energy_from_pressure

@@ -130,13 +130,12 @@ def _sweep(args, err: Console) -> int:
 
 def _check(deck: dict, deck_path: Path, err: Console) -> int:
     from gsph_cli.case import build_case
-    from gsph_cli.core.integrate import cfl_time_step, update_pressure
 
     case = build_case(deck)
     p = _initial_particles(case, deck_path)
-    mt = case.materials
-    update_pressure(p.n, p.mat, mt.eos, mt.par, p.rho, p.e, p.p, p.c)
-    dt = cfl_time_step(p.n, p.h, p.c, p.v, p.rho, p.mat, mt.shear_modulus, case.scheme.cfl)
+    stepper = case.stepper(p, reorder=False)
+    stepper.refresh_eos()
+    dt = stepper.stable_dt()
     if not dt > 0.0:  # also NaN
         err.print(f"error: {deck_path}: the first time step would be {dt:g} s (cfl * h / (c + |v|)): check "
                   f"the bodies' velocity, pressure and spacing and scheme.smoothing_factor")
@@ -435,8 +434,8 @@ def peak_memory_bytes() -> int:
 
 
 def _report_instability(d: dict, log) -> None:
-    log.error(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s): "
-              f"{d['check']}; {d['particles_failing']} particle(s)")
+    log.error(f"error: the run went unstable at step {d['step']} (t = {d['time']:.6g} s, dt = {d['dt']:.3g} s, "
+              f"limited by {d['limited_by']}): {d['check']}; {d['particles_failing']} particle(s)")
     for q in d["particles"]:
         log.error(f"  particle {q['particle_id']} ({q['body']}): x = {q['position']}, v = {q['velocity']}, "
                   f"rho = {q['density']:.6g}, P = {q['pressure']:.6g}, e = {q['internal_energy']:.6g}, "

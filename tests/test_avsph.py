@@ -78,12 +78,11 @@ def test_energy_equation_is_the_first_law_of_the_continuity_at_equal_densities()
     p = case.initial_particles()
     stepper = case.stepper(p)
     stepper.refresh_eos()
-    b = stepper._buf
-    first, count, nbr, geo = stepper.search.build(b["x"][:p.n], b["h"][:p.n], p.n)
-    stepper._rates(first, count, nbr, geo, p.n)
-    rhs = p.p / p.rho**2 * stepper.drho_dt
+    st = stepper.state()
+    stepper._rates(st, stepper.search.build(st.x[:p.n], st.h[:p.n], p.n), p.n)
+    rhs = p.p / p.rho**2 * stepper.rates.drho_dt
     assert np.ptp(p.p) > 0.5 and np.ptp(p.rho) == 0.0
-    np.testing.assert_allclose(stepper.de_dt, rhs, atol=1e-12 * np.max(np.abs(rhs)))
+    np.testing.assert_allclose(stepper.rates.de_dt, rhs, atol=1e-12 * np.max(np.abs(rhs)))
 
 
 def test_viscosity_only_acts_on_approaching_pairs():

@@ -8,7 +8,7 @@ import pytest
 from gsph_cli.case import build_case
 from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
                                       mirror_entry)
-from gsph_cli.core.stepper import GodunovStepper
+from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4, kernel_dwdr
 from tests.conftest import DECKS
@@ -66,7 +66,7 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
     near, r = brute_force(x, h, 2.0)
     for build in range(3):  # the first build sizes the slots, later ones reuse them
         x_step = x + 1e-3 * build
-        first, count, nbr, geo = search.build(x_step, h, n)
+        first, count, _, nbr, geo = search.build(x_step, h, n)
         for i in range(n):
             ks = range(first[i], first[i] + count[i])
             js = nbr[first[i]:first[i] + count[i]]
@@ -92,8 +92,7 @@ def test_every_entry_has_its_mirror(dim):
     h = 0.02 + 0.06 * rng.random(n)
     search = NeighbourSearch(dim, 2.0, M4)
     for build in range(2):  # slots sized exactly, then lists that overflow
-        first, count, nbr, geo = search.build(x + 1e-3 * build, h, n)
-        block = search.block
+        first, count, block, nbr, geo = search.build(x + 1e-3 * build, h, n)
         for i in range(n):
             assert block[i, 0] == 0 and block[i, -1] == count[i]
             for o in range(block.shape[1] - 1):
@@ -127,7 +126,7 @@ def test_reorder_restores_cell_order_of_a_scrambled_state():
     perm = np.random.default_rng(3).permutation(p.n)
     for name in p.__dataclass_fields__:
         getattr(p, name)[:] = getattr(p, name)[perm]
-    for a in (stepper.v_old, stepper.drho_dt, stepper.de_dt, stepper.dh_dt, stepper.acc):
+    for a in stepper.rates:
         a[:] = a[perm]
     keys = np.empty(p.n, dtype=np.int64)
     cell_keys(p.x, p.h, p.n, stepper.kappa, keys)

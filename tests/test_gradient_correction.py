@@ -4,8 +4,9 @@ corrected SPH gradient exact for a linear field on a disordered lattice."""
 import numpy as np
 import pytest
 
-from gsph_cli.core.hydro import correct_gradients, sph_gradients
+from gsph_cli.core.hydro import Gradients, correct_gradients, sph_gradients
 from gsph_cli.core.neighbours import NeighbourSearch
+from gsph_cli.core.state import State
 from gsph_cli.physics.gradient_correction import moment_inverse
 from gsph_cli.physics.kernels import KERNEL_CODES, support_radius
 
@@ -36,16 +37,16 @@ def test_corrected_gradient_is_exact_for_a_linear_field():
     n = len(x)
     h = np.full(n, 1.2 * dx)
     kernel = KERNEL_CODES["m4"]
-    first, count, nbr, geo = NeighbourSearch(2, support_radius(kernel), kernel).build(x, h, n)
+    pairs = NeighbourSearch(2, support_radius(kernel), kernel).build(x, h, n)
     rho = 2.0 + 3.0 * x[:, 0] - 5.0 * x[:, 1]
-    p = rho.copy()
-    v = np.zeros((n, 2))
-    vol = np.full(n, dx * dx)
-    grads = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2, 2))
+    z = np.zeros(n)
+    st = State(x, np.zeros((n, 2)), rho, rho.copy(), z, z, h, np.zeros(n, np.int32), np.zeros((n, 3, 3)),
+               np.full(n, dx * dx), z[:1], z, z, z, z)
+    grads = Gradients(np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2, 2)))
     minv = np.zeros((n, 2, 2))
-    sph_gradients(n, v, rho, p, vol, first, count, nbr, geo, True, minv, *grads)
+    sph_gradients(n, st, pairs, True, minv, grads)
     inner = np.all((x > 0.4) & (x < 1.6), axis=1)
     assert np.abs(grads[0][inner] - [3.0, -5.0]).max() > 0.05  # plain: the lattice's error
-    correct_gradients(n, minv, *grads)
+    correct_gradients(n, minv, grads)
     assert np.abs(grads[0][inner] - [3.0, -5.0]).max() < 1e-10
     assert np.abs(grads[1][inner] - [3.0, -5.0]).max() < 1e-10

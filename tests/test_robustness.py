@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.cli import main
-from gsph_cli.core.stepper import GodunovStepper
+from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.output import read_snapshot
 from tests.conftest import DECKS
 
@@ -172,28 +172,47 @@ def test_interruption_saves_state_and_restart_finishes(signum, code, tmp_path):
     assert json.loads((out / "summary.json").read_text())["time"] == pytest.approx(2.0, rel=1e-12)
 
 
-def test_rate_time_step_bound():
-    """dt <= f sqrt(h/|a|) and dt <= f rho/|drho/dt|, with a = (v_new - v_old)/dt, particle by particle."""
-    from gsph_cli.core.timestep import rate_time_step
+def _state(n, h, rho, c, v, mat):
+    """A State of n particles with these fields (the rest zeros)."""
+    from gsph_cli.core.state import State
 
-    rng = np.random.default_rng(3)
-    n = 50
+    z = np.zeros(n)
+    return State(np.zeros_like(v), v, rho, z, c, z, h, mat, np.zeros((n, 3, 3)), z, z[:1], z, z, z, z)
+
+
+@pytest.mark.parametrize("seed", [3, 5, 11])
+def test_rate_time_step_bound_and_its_reason(seed):
+    """dt <= f sqrt(h/|a|) and dt <= f rho/|drho/dt|, with a = (v_new - v_old)/dt, particle by
+    particle; the vote names the bound that wins and the particle that sets it."""
+    from gsph_cli.core.integrate import Rates
+    from gsph_cli.core.timestep import ACCELERATION, DENSITY_RATE, rate_time_step
+
+    rng = np.random.default_rng(seed)
+    n = 700  # several blocks of the reduction
     h, rho = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n)
     v_old, v_new = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
-    drho = rng.normal(size=n)
+    drho = rng.normal(size=n) * rng.choice([0.01, 100.0])
     a = np.linalg.norm(v_new - v_old, axis=1) / 0.1
-    expected = 0.25 * min(np.min(np.sqrt(h / a)), np.min(rho / np.abs(drho)))
-    assert rate_time_step(n, h, v_new, v_old, 0.1, rho, drho, 0.25) == pytest.approx(expected, rel=1e-14)
+    by_acc, by_rho = 0.25 * np.sqrt(h / a), 0.25 * rho / np.abs(drho)
+    st = _state(n, h, rho, np.ones(n), v_new, np.zeros(n, np.int32))
+    rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
+    dt, limiter, i = rate_time_step(n, st, rates, 0.1, 0.25)
+    assert dt == pytest.approx(min(by_acc.min(), by_rho.min()), rel=1e-14)
+    if by_acc.min() <= by_rho.min():
+        assert limiter == ACCELERATION and i == np.argmin(by_acc)
+    else:
+        assert limiter == DENSITY_RATE and i == np.argmin(by_rho)
 
 
 def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     """The diagnosis of a collapsed step ranks particles by their own bounds: CFL h / (c_L + |v|)
     with c_L = sqrt(c^2 + 4G/(3 rho)), and the rate bounds; their minimum is the run's step."""
-    from gsph_cli.core.integrate import cfl_time_step
+    from gsph_cli.core.integrate import Rates, cfl_time_step
+    from gsph_cli.core.state import Materials
     from gsph_cli.core.timestep import particle_time_steps, rate_time_step
 
     rng = np.random.default_rng(4)
-    n = 40
+    n = 600
     h, rho, c = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n), rng.uniform(1, 3, n)
     mat, shear = rng.integers(0, 2, n).astype(np.int32), np.array([0.0, 5.0])
     v_old, v_new = rng.normal(size=(n, 2)), rng.normal(size=(n, 2))
@@ -202,11 +221,15 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     cfl = 0.3 * h / (c_l + np.linalg.norm(v_new, axis=1))
     rate = 0.25 * np.minimum(np.sqrt(h / (np.linalg.norm(v_new - v_old, axis=1) / 0.1)), rho / np.abs(drho))
     out = np.empty(n)
-    particle_time_steps(n, h, c, v_new, rho, mat, shear, 0.3, v_old, 0.1, drho, 0.25, out)
+    st = _state(n, h, rho, c, v_new, mat)
+    rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
+    mt = Materials(np.zeros(2, np.int64), np.zeros((2, 8)), shear, np.full(2, np.inf), np.zeros(2))
+    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out)
     np.testing.assert_allclose(out, np.minimum(cfl, rate), rtol=1e-14)
-    assert out.min() == min(cfl_time_step(n, h, c, v_new, rho, mat, shear, 0.3),
-                            rate_time_step(n, h, v_new, v_old, 0.1, rho, drho, 0.25))
-    particle_time_steps(n, h, c, v_new, rho, mat, shear, 0.3, v_old, 0.1, drho, 0.0, out)  # rate limit off
+    dt_cfl, i_cfl = cfl_time_step(n, st, mt, 0.3)
+    assert dt_cfl == cfl.min() and i_cfl == np.argmin(cfl)
+    assert out.min() == min(dt_cfl, rate_time_step(n, st, rates, 0.1, 0.25)[0])
+    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.0, out)  # rate limit off
     np.testing.assert_allclose(out, cfl, rtol=1e-14)
 
 

@@ -167,7 +167,7 @@ def run_jit_probe(spec: dict) -> dict:
 
     from gsph_cli.case import build_case
     from gsph_cli.core.state import Particles
-    from gsph_cli.core.stepper import GodunovStepper
+    from gsph_cli.core.gsph import GodunovStepper
     from gsph_cli.deck import load_deck
 
     imported = time.perf_counter() - t_imp

@@ -28,17 +28,28 @@ the neighbour lists of the step's start.
 """
 
 import time
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.deviatoric import volumes
+from gsph_cli.core.hydro import velocity_gradient
 from gsph_cli.core.integrate import update_pressure
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, pair_geometry
-from gsph_cli.core.stepper import GodunovStepper
+from gsph_cli.core.state import BLOCK
+from gsph_cli.core.stepper import Stepper
 from gsph_cli.physics.strength import deviatoric_stress_rate, flow_stress, return_with_work
 
-_BLOCK = 256  # particles per block of 3x3 scratch (blocks fixed by n, not by threads)
+
+class Start(NamedTuple):
+    """The evolved state at the step's start (real rows): the predictor-corrector's base."""
+
+    x: np.ndarray
+    v: np.ndarray
+    rho: np.ndarray
+    e: np.ndarray
+    tau: np.ndarray
 
 
 @njit(cache=True, inline="always")
@@ -51,23 +62,35 @@ def monaghan_viscosity(v_dot_x, r, h_ij, c_ij, rho_ij, alpha, beta):
 
 
 @njit(cache=True, parallel=True)
-def avsph_rates(n, v, rho, p, c, m, h, tau, vol, mat, shear_modulus, first, count, nbr, geo, alpha, beta,
-                strength, drho_dt, acc, de_dt, dtau_dt):
+def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
     """Continuity (eq 10), the SPH momentum and energy equations with Monaghan's viscosity,
     and the Jaumann stress rate (eq 31) from the SPH velocity gradient (eq 21)."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    c = st.c
+    m = st.m
+    h = st.h
+    tau = st.tau
+    vol = st.vol
+    mat = st.mat
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
+    drho_dt = rates.drho_dt
+    acc = rates.acc
+    de_dt = rates.de_dt
     d = v.shape[1]
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.zeros((3, 3))
         eps = np.zeros((3, 3))
         omega = np.zeros((3, 3))
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             si = 1.0 / (rho[i] * rho[i])
             div = 0.0
             work = 0.0
             a0 = a1 = a2 = 0.0
-            for q in range(3):
-                for s in range(3):
-                    L[q, s] = 0.0
             for k in range(first[i], first[i] + count[i]):
                 j = nbr[k]
                 dwdr = geo[k, GEO_DWDR]
@@ -99,7 +122,6 @@ def avsph_rates(n, v, rho, p, c, m, h, tau, vol, mat, shear_modulus, first, coun
                         for s in range(d):
                             t += (tau[i, q, s] * si + tau[j, q, s] * sj) * g[s]
                             own += w[q] * tau[i, q, s] * si * g[s]
-                            L[q, s] -= vol[j] * w[q] * g[s]  # (v_j - v_i)_q (grad_i W)_s
                         if q == 0:
                             f0 += t
                         elif q == 1:
@@ -118,8 +140,9 @@ def avsph_rates(n, v, rho, p, c, m, h, tau, vol, mat, shear_modulus, first, coun
             if d > 2:
                 acc[i, 2] = a2
             de_dt[i] = -work
-            G = shear_modulus[mat[i]]
+            G = mt.shear_modulus[mat[i]]
             if strength and G > 0.0:
+                velocity_gradient(i, v, vol, pr, L)
                 deviatoric_stress_rate(L, tau[i], G, eps, omega, dtau_dt[i])
             else:
                 for q in range(3):
@@ -128,38 +151,57 @@ def avsph_rates(n, v, rho, p, c, m, h, tau, vol, mat, shear_modulus, first, coun
 
 
 @njit(cache=True, parallel=True)
-def advance(n, dt, x0, v0, rho0, e0, tau0, dx, dv, drho, de, dtau, x, v, rho, e, tau):
+def advance(n, dt, s0, dx, rates, dtau, st):
     """state = state0 + dt * rate, for every evolved field (the predictor and corrector
     half steps; dx is the velocity that moves the positions)."""
+    x = st.x
+    v = st.v
+    rho = st.rho
+    e = st.e
+    tau = st.tau
+    dv = rates.acc
+    drho = rates.drho_dt
+    de = rates.de_dt
     d = x.shape[1]
     for i in prange(n):
         for q in range(d):
-            x[i, q] = x0[i, q] + dt * dx[i, q]
-            v[i, q] = v0[i, q] + dt * dv[i, q]
-        rho[i] = rho0[i] + dt * drho[i]
-        e[i] = e0[i] + dt * de[i]
+            x[i, q] = s0.x[i, q] + dt * dx[i, q]
+            v[i, q] = s0.v[i, q] + dt * dv[i, q]
+        rho[i] = s0.rho[i] + dt * drho[i]
+        e[i] = s0.e[i] + dt * de[i]
         for q in range(3):
             for s in range(3):
-                tau[i, q, s] = tau0[i, q, s] + dt * dtau[i, q, s]
+                tau[i, q, s] = s0.tau[i, q, s] + dt * dtau[i, q, s]
 
 
 @njit(cache=True, parallel=True)
-def extrapolate_and_yield(n, x0, v0, rho0, e0, tau0, x, v, rho, e, tau, h, h_max, mat, shear_modulus, yield_stress,
-                          hardening, eps_p, w_p):
+def extrapolate_and_yield(n, s0, st, h_max, mt):
     """End of the predictor-corrector step: state^{n+1} = 2 state^{n+1/2} - state^n; h follows
     the density (h rho^(1/d) constant, the integral of eq 36), capped; von Mises return."""
+    x = st.x
+    v = st.v
+    rho = st.rho
+    e = st.e
+    tau = st.tau
+    h = st.h
+    mat = st.mat
+    eps_p = st.eps_p
+    w_p = st.w_p
+    shear_modulus = mt.shear_modulus
+    yield_stress = mt.yield_stress
+    hardening = mt.hardening
     d = x.shape[1]
     for i in prange(n):
         for q in range(d):
-            x[i, q] = 2.0 * x[i, q] - x0[i, q]
-            v[i, q] = 2.0 * v[i, q] - v0[i, q]
-        rho_new = 2.0 * rho[i] - rho0[i]
-        h[i] = min(h[i] * (rho0[i] / rho_new) ** (1.0 / d), h_max[i])
+            x[i, q] = 2.0 * x[i, q] - s0.x[i, q]
+            v[i, q] = 2.0 * v[i, q] - s0.v[i, q]
+        rho_new = 2.0 * rho[i] - s0.rho[i]
+        h[i] = min(h[i] * (s0.rho[i] / rho_new) ** (1.0 / d), h_max[i])
         rho[i] = rho_new
-        e[i] = 2.0 * e[i] - e0[i]
+        e[i] = 2.0 * e[i] - s0.e[i]
         for q in range(3):
             for s in range(3):
-                tau[i, q, s] = 2.0 * tau[i, q, s] - tau0[i, q, s]
+                tau[i, q, s] = 2.0 * tau[i, q, s] - s0.tau[i, q, s]
         k = mat[i]
         if shear_modulus[k] > 0.0:
             y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
@@ -169,70 +211,51 @@ def extrapolate_and_yield(n, x0, v0, rho0, e0, tau0, x, v, rho, e, tau, h, h_max
                 w_p[i] += w
 
 
-class ArtificialViscosityStepper(GodunovStepper):
+_STATE_KINDS = (("v", "vector"), ("rho", "scalar"), ("p", "scalar"), ("c", "scalar"), ("tau", "deviator"))
+
+
+class ArtificialViscosityStepper(Stepper):
     """Advances Particles by one predictor-corrector step of AVSPH (see the module docstring).
 
-    Shares the GSPH stepper's buffers, ghosts and neighbour search; `v_old` and `drho_dt`
-    keep the meaning the runner's time-step bound reads (v^n, and the last density rate)."""
+    A sibling of the GSPH stepper on the same base (buffers, ghosts, neighbour search, dt
+    vote); its rates keep the meaning the time-step vote reads (v^n, and the last density
+    rate)."""
 
     def __init__(self, particles, materials, scheme, boundaries=None, alpha=1.0, beta=1.0, reorder=True):
-        super().__init__(particles, materials, scheme, boundaries, reorder)
         self.alpha, self.beta = float(alpha), float(beta)
-        n, d = particles.n, particles.dimension
-        self.start = {name: np.zeros((n,) + shape) for name, shape in
-                      (("x", (d,)), ("v", (d,)), ("rho", ()), ("e", ()), ("tau", (3, 3)))}
+        super().__init__(particles, materials, scheme, boundaries, reorder)
+
+    def _allocate(self, n: int, d: int) -> None:
+        self.start = Start(np.zeros((n, d)), np.zeros((n, d)), np.zeros(n), np.zeros(n), np.zeros((n, 3, 3)))
         self.dtau_dt = np.zeros((n, 3, 3))
 
-    def _rates(self, first, count, nbr, geo, rows) -> None:
-        b, mt = self._buf, self.materials
-        volumes(rows, b["m"], b["rho"], b["vol"])
-        avsph_rates(self.p.n, b["v"], b["rho"], b["p"], b["c"], b["m"], b["h"], b["tau"], b["vol"], b["mat"],
-                    mt.shear_modulus, first, count, nbr, geo, self.alpha, self.beta, self.strength,
-                    self.drho_dt, self.acc, self.de_dt, self.dtau_dt)
+    def _rates(self, st, pairs, rows) -> None:
+        volumes(rows, st.m, st.rho, st.vol)
+        avsph_rates(self.p.n, st, pairs, self.mt, self.alpha, self.beta, self.strength, self.rates, self.dtau_dt)
 
     def _refresh_state(self) -> None:
-        for name, kind in (("v", "vector"), ("rho", "scalar"), ("p", "scalar"), ("c", "scalar"),
-                           ("tau", "deviator")):
+        for name, kind in _STATE_KINDS:
             self._refresh(self._buf[name], kind)
 
     def step(self, dt: float) -> None:
-        mt, p = self.materials, self.p
         t0 = time.perf_counter()
-        self._adopt()
-        n = m = p.n
-        if self.boundaries is not None:
-            _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(p.h.max()), self._reserve)
-            for name, kind in (("m", "scalar"), ("h", "scalar"), ("mat", "scalar")):
-                self._refresh(self._buf[name], kind)
-            self._refresh_state()
-            t0 = self.times.add("ghosts", t0)
-        b = self._buf
-        x, v, rho, e, tau = b["x"], b["v"], b["rho"], p.e, b["tau"]
-        first, count, nbr, geo = self.search.build(x[:m], b["h"][:m], n)
-        self.pair_count = self.search.pairs
-        t0 = self.times.add("neighbours", t0)
-        s0 = self.start
-        for name, field in (("x", x), ("v", v), ("rho", rho), ("e", e), ("tau", tau)):
-            s0[name][:] = field[:n]
-        self.v_old[:] = s0["v"]
+        rows, pairs, t0 = self._neighbours(t0)
+        st, s0, n = self.state(), self.start, self.p.n
+        for a, field in zip(s0, (st.x, st.v, st.rho, st.e, st.tau)):
+            a[:] = field[:n]
+        self.rates.v_old[:] = s0.v
         # Predictor: half a step with the rates at n.
-        self._rates(first, count, nbr, geo, m)
-        advance(n, 0.5 * dt, s0["x"], s0["v"], s0["rho"], s0["e"], s0["tau"], s0["v"], self.acc, self.drho_dt,
-                self.de_dt, self.dtau_dt, x, v, rho, e, tau)
-        update_pressure(n, p.mat, mt.eos, mt.par, rho, e, b["p"], b["c"])
-        self._refresh(x, "position")
+        self._rates(st, pairs, rows)
+        advance(n, 0.5 * dt, s0, s0.v, self.rates, self.dtau_dt, st)
+        update_pressure(n, st, self.mt)
+        self._refresh(st.x, "position")
         self._refresh_state()
-        pair_geometry(n, x, b["h"], self.scheme.kernel, first, count, nbr, geo)  # the same pairs, moved
+        pair_geometry(n, st.x, st.h, self.scheme.kernel, pairs)  # the same pairs, moved
         # Corrector: the rates at the predicted state take the half step again from n ...
-        self._rates(first, count, nbr, geo, m)
-        advance(n, 0.5 * dt, s0["x"], s0["v"], s0["rho"], s0["e"], s0["tau"], v, self.acc, self.drho_dt,
-                self.de_dt, self.dtau_dt, x, v, rho, e, tau)
+        self._rates(st, pairs, rows)
+        advance(n, 0.5 * dt, s0, st.v, self.rates, self.dtau_dt, st)
         # ... and the step ends at twice the half step.
-        extrapolate_and_yield(n, s0["x"], s0["v"], s0["rho"], s0["e"], s0["tau"], x, v, rho, e, tau, b["h"],
-                              self.h_max, b["mat"], mt.shear_modulus, mt.yield_stress, mt.hardening, p.eps_p, p.w_p)
-        update_pressure(n, p.mat, mt.eos, mt.par, rho, e, b["p"], b["c"])
+        extrapolate_and_yield(n, s0, st, self.h_max, self.mt)
+        update_pressure(n, st, self.mt)
         t0 = self.times.add("avsph", t0)
-        if self.boundaries is not None:
-            self.boundaries.keep_inside(p)
-        self.times.add("update", t0)
-
+        self._finish(dt, t0)

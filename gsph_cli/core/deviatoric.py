@@ -14,18 +14,31 @@ of eq (29) when the deviatoric kernel differs.
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
+from gsph_cli.core.hydro import velocity_gradient
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
+from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.axisymmetric import hoop_strain_rate, hoop_stress_acceleration, radius_of
 from gsph_cli.physics.strength import (deviatoric_stress_rate, flow_stress, radial_return, return_with_work,
                                        stress_update)
 
-# Particles per block of the loops that need 3x3 scratch: allocated once per block, and
-# blocks fixed by n alone (not by the thread count).
-_BLOCK = 256
+
+class StressWork(NamedTuple):
+    """The work arrays of the stage (rows with ghosts): the predicted stress tau~, the stress and
+    density of the force and work sums (rz: r tau~ and rho r, r_weighted; planar: tau~ and rho
+    themselves), the hoop acceleration (rz; zeros otherwise), the velocity of the work term and
+    the time-centred velocity of the stress corrector."""
+
+    tau_new: np.ndarray
+    tau_w: np.ndarray
+    rho_w: np.ndarray
+    hoop: np.ndarray
+    v_half: np.ndarray
+    v_tc: np.ndarray
 
 
 @njit(cache=True, parallel=True)
@@ -62,51 +75,25 @@ def hoop_accelerations(n, tau, rho, radius, out):
         out[i] = hoop_stress_acceleration(tau[i, 2, 2], rho[i], radius[i])
 
 
-@njit(cache=True, inline="always")
-def velocity_gradient(i, v, vol, first, count, nbr, geo, L):
-    """L[a, b] = sum_j V_j (v_j - v_i)_a (grad_i W_ij)_b, eq (21) for v; 3x3, zero outside the
-    run's dimensions. Scalar accumulators: the 3x3 never leaves registers in the loop."""
-    d = v.shape[1]
-    l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
-    for k in range(first[i], first[i] + count[i]):
-        j = nbr[k]
-        w = vol[j] * geo[k, GEO_DWDR]
-        g0 = geo[k, GEO_N] * w
-        dv0 = v[j, 0] - v[i, 0]
-        l00 += dv0 * g0
-        g1 = dv1 = 0.0
-        if d > 1:
-            g1 = geo[k, GEO_N + 1] * w
-            dv1 = v[j, 1] - v[i, 1]
-            l01 += dv0 * g1
-            l10 += dv1 * g0
-            l11 += dv1 * g1
-        if d > 2:
-            g2 = geo[k, GEO_N + 2] * w
-            dv2 = v[j, 2] - v[i, 2]
-            l02 += dv0 * g2
-            l12 += dv1 * g2
-            l20 += dv2 * g0
-            l21 += dv2 * g1
-            l22 += dv2 * g2
-    L[0, 0], L[0, 1], L[0, 2] = l00, l01, l02
-    L[1, 0], L[1, 1], L[1, 2] = l10, l11, l12
-    L[2, 0], L[2, 1], L[2, 2] = l20, l21, l22
-
-
 @njit(cache=True, parallel=True)
-def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau, dt, rz, radius, tau_new):
+def stress_predictor(n, st, pr, mt, dt, rz, tau_new):
     """tau~ = tau^n + dt tau_dot(tau^n, L(v~)), eqs (31)-(32); zero without strength. In rz, L
     has the hoop strain rate v_r / r as L_tt."""
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    v = st.v
+    vol = st.vol
+    mat = st.mat
+    tau = st.tau
+    radius = st.radius
+    shear_modulus = mt.shear_modulus
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             G = shear_modulus[mat[i]]
             if G > 0.0:
-                velocity_gradient(i, v, vol, first, count, nbr, geo, L)
+                velocity_gradient(i, v, vol, pr, L)
                 if rz:
                     L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
@@ -118,20 +105,27 @@ def stress_predictor(n, v, vol, first, count, nbr, geo, mat, shear_modulus, tau,
 
 
 @njit(cache=True, parallel=True)
-def half_step_stress(n, grad_v, v, mat, shear_modulus, yield_stress, hardening, eps_p, tau, dt, rz, radius,
-                     tau_half):
+def half_step_stress(n, grad_v, st, mt, dt, rz, tau_half):
     """time_integration = "hancock": the stress of the deviatoric force, predicted to t + dt/2,
     tau_h = tau^n + (dt/2) tau_dot(tau^n, L^n) (eqs 31-32 over half a step) and returned to the
     yield surface of eps_p^n (a trial return: eps_p is not changed). L^n is the velocity gradient
     of the hydrodynamic stage's gradients (eq 21 on the same pairs and volumes, uncorrected like
     the corrector's), so no gather."""
+    v = st.v
+    mat = st.mat
+    eps_p = st.eps_p
+    tau = st.tau
+    radius = st.radius
+    shear_modulus = mt.shear_modulus
+    yield_stress = mt.yield_stress
+    hardening = mt.hardening
     d = grad_v.shape[1]
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.zeros((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:
@@ -158,18 +152,22 @@ def trial_return(tau, yield_stress0, hardening, G, eps_p):
 
 
 @njit(cache=True, parallel=True)
-def return_predictor(n, mat, shear_modulus, yield_stress, hardening, eps_p, tau_half):
+def return_predictor(n, st, mt, tau_half):
     """trial_return of every particle's predicted stress (the kernel-switch path of "hancock")."""
     for i in prange(n):
-        k = mat[i]
-        if shear_modulus[k] > 0.0:
-            trial_return(tau_half[i], yield_stress[k], hardening[k], shear_modulus[k], eps_p[i])
+        k = st.mat[i]
+        if mt.shear_modulus[k] > 0.0:
+            trial_return(tau_half[i], mt.yield_stress[k], mt.hardening[k], mt.shear_modulus[k], st.eps_p[i])
 
 
 @njit(cache=True, parallel=True)
-def deviator_divergence(n, rho, vol, first, count, nbr, geo, tau, acc):
+def deviator_divergence(n, rho, vol, pr, tau, acc):
     """acc_i = (1/rho_i) sum_j V_j (tau_j - tau_i) . grad_i W_ij: div tau / rho at t (eq 21's
     gradient form), the deviatoric part of the half-step velocity of "hancock"."""
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     d = acc.shape[1]
     for i in prange(n):
         s0 = s1 = s2 = 0.0
@@ -196,13 +194,23 @@ def deviator_divergence(n, rho, vol, first, count, nbr, geo, tau, acc):
 
 
 @njit(cache=True, parallel=True)
-def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, hoop, dt, conservative_energy, v_old, v,
-                            v_half, v_tc):
+def deviatoric_acceleration(n, st, pr, sw, dt, conservative_energy, v_old):
     """a'_i = (1/rho_i) sum_j V_j (tau_i + tau_j) . grad_i W_ij, eq (33) with the factor 2
     the printed tau_av form lacks; then v^{n+1} = v~ + dt a' (eq 34), v_half = the velocity
     of the work term: (v~ + v^{n+1}) / 2, or v~ with the literal energy update, and
     v_tc = (v^n + v^{n+1}) / 2 for the stress corrector. In rz, rho and tau are r-weighted
     (r_weighted) and hoop[i] (hoop_accelerations) adds along r; zeros otherwise."""
+    v = st.v
+    vol = st.vol
+    rho = sw.rho_w
+    tau = sw.tau_w
+    hoop = sw.hoop
+    v_half = sw.v_half
+    v_tc = sw.v_tc
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     d = v.shape[1]
     for i in prange(n):
         # Written out per dimension, with tau_i in registers (as velocity_gradient).
@@ -236,10 +244,14 @@ def deviatoric_acceleration(n, rho, vol, first, count, nbr, geo, tau, hoop, dt, 
 
 
 @njit(cache=True, inline="always")
-def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
+def deviatoric_work(i, v_half, vol, pr, tau):
     """sum_j V_j (v_i - v_j) . tau_av . grad_i W_ij: -rho_i de'_i/dt, eq (33) in the form that
     balances the force pair by pair with the full relative velocity (the printed form
     projects it on n_ij and loses the shear work)."""
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     d = v_half.shape[1]
     # Written out per dimension, terms in the order a, then b (as velocity_gradient).
     ti00, ti01, ti02 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 0, 2]
@@ -273,9 +285,7 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 
 
 @njit(cache=True, parallel=True)
-def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nbr, geo, tau_new, tau_w, hoop, dt, e,
-                              mat, shear_modulus, yield_stress, hardening, tau_spin, rz, radius, tau, eps_p, w_p,
-                              w_dev):
+def work_and_stress_corrector(n, st, pr, mt, sw, dt, tau_spin, rz):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
     the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
@@ -285,20 +295,37 @@ def work_and_stress_corrector(n, v_half, v_tc, rho, rho_w, vol, first, count, nb
     the work put into e here (the energy budget's split by stage). In rz
     the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
     L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    v_half = sw.v_half
+    v_tc = sw.v_tc
+    rho_w = sw.rho_w
+    tau_w = sw.tau_w
+    hoop = sw.hoop
+    rho = st.rho
+    vol = st.vol
+    e = st.e
+    mat = st.mat
+    radius = st.radius
+    tau = st.tau
+    eps_p = st.eps_p
+    w_p = st.w_p
+    w_dev = st.w_dev
+    shear_modulus = mt.shear_modulus
+    yield_stress = mt.yield_stress
+    hardening = mt.hardening
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
-            de = dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_w) / rho_w[i]
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            de = dt * (-deviatoric_work(i, v_half, vol, pr, tau_w) / rho_w[i]
                        - hoop[i] * v_half[i, 0])
             e[i] += de
             w_dev[i] += de
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:
-                velocity_gradient(i, v_tc, vol, first, count, nbr, geo, L)
+                velocity_gradient(i, v_tc, vol, pr, L)
                 if rz:
                     L[2, 2] = hoop_strain_rate(v_tc[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)

@@ -40,12 +40,13 @@ def _wall_distance(x, i, wall_point, wall_normal, w):
 
 
 @njit(cache=True)
-def find_wall_sources(x, n_plain, m, ghost_wall, mirrors, w, wall_point, wall_normal, reach, src, wall):
+def find_wall_sources(x, n_plain, m, ghost_wall, mirrors, w, walls, reach, src, wall):
     """(source, wall) of every ghost of wall w: rows 0..m-1 on the inner side of w, within
     `reach` of it. Rows 0..n_plain-1 (real particles, periodic images) always qualify; a row
     n_plain + g is a ghost of wall ghost_wall[g], and qualifies only if mirrors[ghost_wall[g]]
-    (that wall is perpendicular to w). Written while they fit in src and wall; returns how
-    many there are."""
+    (that wall is perpendicular to w). walls: (points, normals). Written while they fit in src
+    and wall; returns how many there are."""
+    wall_point, wall_normal = walls
     k = 0
     for i in range(m):
         if i >= n_plain and not mirrors[ghost_wall[i - n_plain]]:
@@ -248,7 +249,7 @@ class Boundaries:
             n_plain = m
             for w in range(len(self.walls[0])):
                 k = len(self.periodic) + w
-                args = (x, n_plain, m, self._ghost_wall, self._mirrors[w], w, *self.walls, reach)
+                args = (x, n_plain, m, self._ghost_wall, self._mirrors[w], w, self.walls, reach)
                 count = find_wall_sources(*args, self._src[k], self._tag[k])
                 if count > self._src[k].shape[0]:
                     self._src[k], self._tag[k] = _room(self._src[k], count), _room(self._tag[k], count)

@@ -8,10 +8,13 @@ entries read that solution: the pair forces are exactly antisymmetric and moment
 is conserved to round-off.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, mirror_entry
+from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressure, hancock_left_state,
                                              hancock_right_state, muscl_left_state, muscl_right_state,
                                              van_leer_slope)
@@ -26,30 +29,85 @@ RIEMANN_EXACT = 0
 RIEMANN_TWO_SHOCK = 1
 RIEMANN_CODES = {"exact": RIEMANN_EXACT, "two_shock": RIEMANN_TWO_SHOCK}
 
-# Particles per block of the gradient loop (3x3 scratch allocated once per block; blocks fixed
-# by n alone, so results do not depend on the thread count).
-_BLOCK = 256
+
+class Gradients(NamedTuple):
+    """Per-particle SPH gradients of rho, P (rows, d) and v (rows, d, d), eq (21)."""
+
+    rho: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+
+
+class HalfStep(NamedTuple):
+    """rho, P and v of each particle predicted to t + dt/2 ("hancock")."""
+
+    rho: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+
+
+@njit(cache=True, inline="always")
+def velocity_gradient(i, v, vol, pr, L):
+    """L[a, b] = sum_j V_j (v_j - v_i)_a (grad_i W_ij)_b, eq (21) for v; 3x3, zero outside the
+    run's dimensions. Scalar accumulators: the 3x3 never leaves registers in the loop. The one
+    velocity gradient of every scheme and stage (the GSPH slopes, the stress rate, AVSPH)."""
+    d = v.shape[1]
+    geo = pr.geo
+    nbr = pr.nbr
+    l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
+    for k in range(pr.first[i], pr.first[i] + pr.count[i]):
+        j = nbr[k]
+        w = vol[j] * geo[k, GEO_DWDR]
+        g0 = geo[k, GEO_N] * w
+        dv0 = v[j, 0] - v[i, 0]
+        l00 += dv0 * g0
+        g1 = dv1 = 0.0
+        if d > 1:
+            g1 = geo[k, GEO_N + 1] * w
+            dv1 = v[j, 1] - v[i, 1]
+            l01 += dv0 * g1
+            l10 += dv1 * g0
+            l11 += dv1 * g1
+        if d > 2:
+            g2 = geo[k, GEO_N + 2] * w
+            dv2 = v[j, 2] - v[i, 2]
+            l02 += dv0 * g2
+            l12 += dv1 * g2
+            l20 += dv2 * g0
+            l21 += dv2 * g1
+            l22 += dv2 * g2
+    L[0, 0], L[0, 1], L[0, 2] = l00, l01, l02
+    L[1, 0], L[1, 1], L[1, 2] = l10, l11, l12
+    L[2, 0], L[2, 1], L[2, 2] = l20, l21, l22
 
 
 @njit(cache=True, parallel=True)
-def sph_gradients(n, v, rho, p, vol, first, count, nbr, geo, corrected, minv, grad_rho, grad_p, grad_v):
+def sph_gradients(n, st, pr, corrected, minv, gr):
     """grad Q_i = sum_j V_j (Q_j - Q_i) grad_i W_ij for Q = rho, P, v, eq (21); V_j = m_j / rho_j
     (vol; in rz the planar area, and these are the (r, z) derivatives).
 
     With `corrected`, also the inverse moment of the same sum (physics.gradient_correction)
     into minv[i], for correct_gradients; minv is not touched otherwise."""
-    d = v.shape[1]
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    d = st.v.shape[1]
+    rho = st.rho
+    p = st.p
+    vol = st.vol
+    geo = pr.geo
+    nbr = pr.nbr
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         mom = np.empty((3, 3))
         inv = np.empty((3, 3))
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+        L = np.empty((3, 3))
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             for a in range(d):
                 grad_rho[i, a] = 0.0
                 grad_p[i, a] = 0.0
                 for b in range(d):
-                    grad_v[i, a, b] = 0.0
                     mom[a, b] = 0.0
-            for k in range(first[i], first[i] + count[i]):
+            for k in range(pr.first[i], pr.first[i] + pr.count[i]):
                 j = nbr[k]
                 w = vol[j] * geo[k, GEO_DWDR]  # V_j dW/dr
                 drho = rho[j] - rho[i]
@@ -58,14 +116,16 @@ def sph_gradients(n, v, rho, p, vol, first, count, nbr, geo, corrected, minv, gr
                     g = geo[k, GEO_N + b] * w
                     grad_rho[i, b] += drho * g
                     grad_p[i, b] += dp * g
-                    for a in range(d):
-                        grad_v[i, a, b] += (v[j, a] - v[i, a]) * g
                 if corrected:
                     r = geo[k, GEO_R]
                     for b in range(d):
                         g = geo[k, GEO_N + b] * w
                         for a in range(d):
                             mom[a, b] -= r * geo[k, GEO_N + a] * g  # (x_j - x_i)_a = -r n_a
+            velocity_gradient(i, st.v, vol, pr, L)
+            for a in range(d):
+                for b in range(d):
+                    grad_v[i, a, b] = L[a, b]
             if corrected:
                 moment_inverse(mom, d, inv)
                 for a in range(d):
@@ -74,12 +134,15 @@ def sph_gradients(n, v, rho, p, vol, first, count, nbr, geo, corrected, minv, gr
 
 
 @njit(cache=True, parallel=True)
-def correct_gradients(n, minv, grad_rho, grad_p, grad_v):
+def correct_gradients(n, minv, gr):
     """grad Q_i <- grad Q_i . M_i^-1 (physics.gradient_correction): exact for linear fields."""
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
     d = grad_rho.shape[1]
-    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+    for blk in prange((n + BLOCK - 1) // BLOCK):
         row = np.empty(3)
-        for i in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             inv = minv[i]
             _right_multiply(grad_rho, i, inv, d, row)
             _right_multiply(grad_p, i, inv, d, row)
@@ -104,11 +167,21 @@ def _right_multiply(g, i, inv, d, row):
 
 
 @njit(cache=True, parallel=True)
-def half_step_states(n, dt, v, rho, p, c, grad_p, grad_v, acc_dev, rz, radius, rho_h, p_h, v_h):
+def half_step_states(n, dt, st, gr, acc_dev, rz, hs):
     """Each particle's rho, P and v predicted to t + dt/2 from its gradients (Hancock):
     rho_h = rho - (dt/2) rho div v, P_h = P - (dt/2) rho c^2 div v,
     v_h = v + (dt/2) (-grad P / rho + a_dev), a_dev the deviatoric acceleration at t
     (zeros without strength); in rz div v has the hoop term v_r / r."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    c = st.c
+    radius = st.radius
+    grad_p = gr.p
+    grad_v = gr.v
+    rho_h = hs.rho
+    p_h = hs.p
+    v_h = hs.v
     d = v.shape[1]
     for i in prange(n):
         div_v = hoop_strain_rate(v[i, 0], radius[i]) if rz else 0.0
@@ -159,12 +232,21 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 
 @njit(cache=True, inline="always")
-def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v,
-               half_step, rho_h, p_h, v_h, rz):
+def _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs):
     """(P*, u*, P mean) of pair (i, j) at entry k of i's list: right state i, left state j, along
     n_ij; P mean (physics.axisymmetric.acoustic_mean_pressure) only in rz, else 0.
     With half_step, the states start from the values predicted to t + dt/2 (rho_h, p_h, v_h);
     a pair whose states are not admissible takes the particle values at t."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    c = st.c
+    mat = st.mat
+    mat_eos = mt.eos
+    mat_par = mt.par
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
     d = v.shape[1]
     r = geo[k, GEO_R]
     n0 = geo[k, GEO_N]
@@ -173,41 +255,44 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
     u_r = project(v, i, n0, n1, n2, d)
     u_l = project(v, j, n0, n1, n2, d)
     rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
-    if half_step:
-        rec = _hancock_pair(i, j, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
-                            rho_h, p_h, v_h)
+    if sc.half_step:
+        rec = _hancock_pair(i, j, r, n0, n1, n2, d, sc.order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
+                            hs.rho, hs.p, hs.v)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
-    elif order == 2:
+    elif sc.order == 2:
         rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     ka, kb = mat[i], mat[j]
-    p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+    p_star, u_star = _riemann_star(sc.riemann, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
                                    mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
+    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if sc.axisymmetric else 0.0
     return p_star, u_star, p_mean
 
 
 @njit(cache=True, parallel=True)
-def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo, order, solver, dt,
-                 grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h, rz, star):
+def pair_riemann(n, st, mt, pr, sc, dt, gr, hs, star):
     """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j, and
     stored at the pair's entry in both lists (star[k] = [P*, u*], and in rz the acoustic mean
     pressure of the states as star[k, 2]). Race-free: an entry of j's
     list is written only by the pair's lower end, once. The lists are walked stencil cell by
-    stencil cell (block), which tells mirror_entry where in j's list to look."""
+    stencil cell (block), which tells mirror_entry where in j's list to look. sc: the
+    SchemeConfig (order, riemann, half_step, axisymmetric)."""
+    first = pr.first
+    block = pr.block
+    nbr = pr.nbr
+    geo = pr.geo
+    rz = sc.axisymmetric
     for i in prange(n):
         for o in range(block.shape[1] - 1):
             for k in range(first[i] + block[i, o], first[i] + block[i, o + 1]):
                 j = nbr[k]
                 if j < i:
                     continue
-                p_star, u_star, p_mean = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt,
-                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h,
-                                                    rz)
+                p_star, u_star, p_mean = _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs)
                 star[k, 0] = p_star
                 star[k, 1] = u_star
                 if rz:
@@ -221,7 +306,7 @@ def pair_riemann(n, v, rho, p, c, mat, mat_eos, mat_par, first, block, nbr, geo,
 
 
 @njit(cache=True, parallel=True)
-def godunov_rates(n, v, rho, p, vol, first, count, nbr, geo, star, rz, x, radius, drho_dt, acc, de_dt):
+def godunov_rates(n, st, pr, star, rz, rates):
     """The GSPH Euler equations with Riemann fluxes, eq (20).
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
@@ -233,6 +318,19 @@ def godunov_rates(n, v, rho, p, vol, first, count, nbr, geo, star, rz, x, radius
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
     rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
     +P / (rho r) along r and its work -(P / rho) v_r / r."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    vol = st.vol
+    x = st.x
+    radius = st.radius
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
+    drho_dt = rates.drho_dt
+    acc = rates.acc
+    de_dt = rates.de_dt
     d = v.shape[1]
     for i in prange(n):
         sum_rho = 0.0

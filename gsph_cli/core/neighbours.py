@@ -24,6 +24,7 @@ the particles. The buffers live in NeighbourSearch and are reused from step to s
 """
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -181,18 +182,33 @@ def entry_geometry(k, i, j, x, h, kernel, d, geo):
         geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
 
 
+class Cells(NamedTuple):
+    """The candidates of a search: each row's cell, each cell's first candidate in sorted
+    order, the sorted candidates' rows and (x, h), and each cell's stencil of neighbour cells."""
+
+    cell_of: np.ndarray
+    cell_first: np.ndarray
+    order: np.ndarray
+    xh: np.ndarray
+    stencil: np.ndarray
+
+
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                     nbr, geo, block, base, limit):
+def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, base, limit):
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
     where each stencil cell's entries start (block[i, o], from the list's start); returns how
     many neighbours i has."""
+    cell_first = cells.cell_first
+    order = cells.order
+    xh = cells.xh
+    stencil = cells.stencil
+    n_stencil = stencil.shape[1]
     d = x.shape[1]
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
     hi = h[i]
-    c = cell_of[i]
+    c = cells.cell_of[i]
     count = 0
     for o in range(n_stencil):
         block[i, o] = count
@@ -222,14 +238,17 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
 
 
 @njit(cache=True, parallel=True)
-def fill_slots(n_query, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, cap, first, count, nbr, geo,
-               block):
-    """First pass: every particle's list into its slot of `cap` entries, and its full count."""
-    n_stencil = stencil.shape[1]
+def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
+    """First pass: every particle's list (into the Pairs arrays `lists`) in its slot of `cap`
+    entries, and its full count."""
+    first = lists.first  # (arrays written in a prange loop: bound one by one, see core.state)
+    count = lists.count
+    block = lists.block
+    nbr = lists.nbr
+    geo = lists.geo
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                                    nbr, geo, block, i * cap, cap)
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, i * cap, cap)
 
 
 @njit(cache=True)
@@ -251,26 +270,27 @@ def place_overflow(n_query, cap, count, first, overflow):
 
 
 @njit(cache=True, parallel=True)
-def fill_overflow(n_over, overflow, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, first, count,
-                  nbr, geo, block):
+def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
     is its exact count: no write strays into the next list)."""
-    n_stencil = stencil.shape[1]
+    block = lists.block
+    nbr = lists.nbr
+    geo = lists.geo
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, n_stencil,
-                         nbr, geo, block, first[i], count[i])
+        _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, lists.first[i], lists.count[i])
 
 
 @njit(cache=True, parallel=True)
-def pair_geometry(n, x, h, kernel, first, count, nbr, geo):
+def pair_geometry(n, x, h, kernel, pr):
     """The geometry of the same pairs at other positions (the deviatoric stage's predicted
-    positions, eq 29, with its own kernel): dW/dr, r and n; zero for a pair that would
-    coincide."""
+    positions, eq 29, with its own kernel; AVSPH's predicted state) into pr.geo: dW/dr, r and
+    n; zero for a pair that would coincide."""
     d = x.shape[1]
+    geo = pr.geo  # (an array written in a prange loop must be bound outside it; see core.state)
     for i in prange(n):
-        for k in range(first[i], first[i] + count[i]):
-            entry_geometry(k, i, nbr[k], x, h, kernel, d, geo)
+        for k in range(pr.first[i], pr.first[i] + pr.count[i]):
+            entry_geometry(k, i, pr.nbr[k], x, h, kernel, d, geo)
 
 
 @njit(cache=True, inline="always")
@@ -283,6 +303,18 @@ def mirror_entry(j, i, o, first, block, nbr):
         if nbr[k] == i:
             return k
     return -1
+
+
+class Pairs(NamedTuple):
+    """The neighbour lists of the real particles, the kernels' one argument for them: i's
+    entries are first[i] .. first[i] + count[i] - 1 of nbr (the neighbour's row) and geo (the
+    pair geometry, GEO_*), grouped by stencil cell at the offsets block[i]."""
+
+    first: np.ndarray
+    count: np.ndarray
+    block: np.ndarray
+    nbr: np.ndarray
+    geo: np.ndarray
 
 
 def _grown(a: np.ndarray, rows: int) -> np.ndarray:
@@ -315,8 +347,11 @@ class NeighbourSearch:
         self.geo = np.empty((0, 2 + dimension))
         self.pairs = 0  # neighbour entries of the last build
 
-    def build(self, x: np.ndarray, h: np.ndarray, n_query: int):
-        """(first, count, nbr, geo) for the first n_query rows of x (the real particles); every
+    def _lists(self) -> Pairs:
+        return Pairs(self.first, self.count, self.block, self.nbr, self.geo)
+
+    def build(self, x: np.ndarray, h: np.ndarray, n_query: int) -> Pairs:
+        """The Pairs of the first n_query rows of x (the real particles); every
         row is a candidate neighbour (ghosts included)."""
         n_all = x.shape[0]
         self.keys = _grown(self.keys, n_all)
@@ -347,8 +382,8 @@ class NeighbourSearch:
         self.block = _grown(self.block, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
-        args = (x, h, self.kappa, self.kernel, self.cell_of, self.cell_first, self.order, self.xh, self.stencil)
-        fill_slots(n_query, *args, cap, self.first, self.count, self.nbr, self.geo, self.block)
+        args = (x, h, self.kappa, self.kernel, Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil))
+        fill_slots(n_query, *args, cap, self._lists())
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
@@ -359,12 +394,12 @@ class NeighbourSearch:
                 nbr[:n_query * cap] = self.nbr[:n_query * cap]
                 geo[:n_query * cap] = self.geo[:n_query * cap]
                 self.nbr, self.geo = nbr, geo
-            fill_overflow(n_over, self.overflow, *args, self.first, self.count, self.nbr, self.geo, self.block)
+            fill_overflow(n_over, self.overflow, *args, self._lists())
         self.pairs = int(total)
         # Next slot size: a little above the mean, so that few lists overflow and few slots
         # stand half empty.
         self.cap = int(math.ceil(1.1 * total / max(n_query, 1))) + 1
-        return self.first[:n_query], self.count[:n_query], self.nbr, self.geo
+        return Pairs(self.first[:n_query], self.count[:n_query], self.block[:n_query], self.nbr, self.geo)
 
 
 def build_neighbour_lists(x, h, kappa, n_query=None, kernel=0):
@@ -373,7 +408,7 @@ def build_neighbour_lists(x, h, kappa, n_query=None, kernel=0):
     the stepper keeps a NeighbourSearch."""
     n_query = x.shape[0] if n_query is None else n_query
     search = NeighbourSearch(x.shape[1], kappa, kernel)
-    first, count, nbr, _ = search.build(np.ascontiguousarray(x), np.ascontiguousarray(h), n_query)
+    first, count, _, nbr, _ = search.build(np.ascontiguousarray(x), np.ascontiguousarray(h), n_query)
     start = np.zeros(n_query + 1, dtype=np.int64)
     start[1:] = np.cumsum(count)
     index = np.concatenate([nbr[first[i]:first[i] + count[i]] for i in range(n_query)]) if n_query else \

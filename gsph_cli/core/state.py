@@ -1,6 +1,22 @@
-"""Particle data as a struct of arrays, and the material table the hot loops read."""
+"""Particle data as a struct of arrays, and the material table the hot loops read.
+
+The jitted kernels take their arrays in groups, each one argument (Numba compiles a
+namedtuple of arrays into a struct with static field access: ``st.rho[i]`` costs what
+``rho[i]`` did): the particle state (State, the stepper's buffers with their ghost rows),
+the pair lists (neighbours.Pairs), the material table (Materials, from
+MaterialTable.arrays) and the per-scheme work arrays. The classes are module-level so that
+cached machine code finds them again.
+
+A Numba pitfall (0.68, measured): inside a prange loop, a store through a group's field
+(``st.p[i] = ...``, also in a function inlined there) is lost, and so is one through a local
+bound by unpacking four or more fields at once (``v, e, rho, h = st.v, st.e, st.rho, st.h``);
+reads are fine. A parallel kernel binds the arrays it uses one per statement before its
+loop (``rho = st.rho``). tools/bitwise_check.py and tests/test_core_parallel.py catch a lost
+store.
+"""
 
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,6 +53,42 @@ class Particles:
     def copy(self) -> "Particles":
         return Particles(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
 
+# Particles per block of the parallel loops that need scratch (3x3 matrices) or reduce to a
+# particle: allocated once per block, and blocks fixed by n alone, so that results do not
+# depend on the thread count.
+BLOCK = 256
+
+
+class State(NamedTuple):
+    """The particle state as the kernels read it: rows 0..n-1 are the real particles; the
+    fields read at a neighbour (fields.EXTENDED, and vol, radius) have ghost rows after them."""
+
+    x: np.ndarray  # (rows, d)
+    v: np.ndarray  # (rows, d)
+    rho: np.ndarray
+    p: np.ndarray
+    c: np.ndarray
+    m: np.ndarray
+    h: np.ndarray
+    mat: np.ndarray  # int32
+    tau: np.ndarray  # (rows, 3, 3)
+    vol: np.ndarray  # V_j of the sums: m / rho, in rz the planar area m / (rho r)
+    radius: np.ndarray  # rz: the floored radius of each row; planar runs: one unused entry
+    e: np.ndarray  # real rows only from here on
+    eps_p: np.ndarray
+    w_p: np.ndarray
+    w_dev: np.ndarray
+
+
+class Materials(NamedTuple):
+    """The material table as the kernels read it (built only by MaterialTable.arrays)."""
+
+    eos: np.ndarray
+    par: np.ndarray
+    shear_modulus: np.ndarray
+    yield_stress: np.ndarray
+    hardening: np.ndarray
+
 
 @dataclass(frozen=True)
 class MaterialTable:
@@ -48,6 +100,10 @@ class MaterialTable:
     shear_modulus: np.ndarray  # (n_mat,) [Pa], 0 = no strength
     yield_stress: np.ndarray  # (n_mat,) [Pa], inf = elastic
     hardening: np.ndarray  # (n_mat,) [Pa]
+
+    def arrays(self) -> Materials:
+        """The kernels' one argument for the whole table."""
+        return Materials(self.eos, self.par, self.shear_modulus, self.yield_stress, self.hardening)
 
     @property
     def any_strength(self) -> bool:

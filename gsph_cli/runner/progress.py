@@ -200,7 +200,8 @@ class RunProgress:
     def line(self, sim, now: float) -> str:
         frac = sim.t / sim.case.t_end
         return (f"t = {sim.t:.4g} / {sim.case.t_end:.4g} s ({100 * frac:.0f}%)  step {sim.steps}  "
-                f"dt {sim.dt:.3g} s  {_throughput(sim, self.t_start):.3g} particle-steps/s  "
+                f"dt {sim.dt:.3g} s ({sim.vote.describe(sim.particles.pid)})  "
+                f"{_throughput(sim, self.t_start):.3g} particle-steps/s  "
                 f"elapsed {clock(now - self.t_start)}  ETA {clock(self.rate.eta(sim))}")
 
     def update(self, sim) -> None:

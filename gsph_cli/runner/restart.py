@@ -15,15 +15,15 @@ import h5py
 import numpy as np
 
 from gsph_cli.case import Case
+from gsph_cli.core.fields import FIELDS
 from gsph_cli.core.state import Particles
 from gsph_cli.runner.simulation import Restart, Totals
 
 # Keys a restart may change: how far to run, and what is written on the way.
 MAY_DIFFER = ("case.t_end", "output")
-_SCALARS = ("density", "pressure", "internal_energy", "sound_speed", "smoothing_length",
-            "initial_smoothing_length", "mass")
-_POSITIVE = ("density", "smoothing_length", "initial_smoothing_length", "mass")
-_IDS = ("material_id", "body_id", "particle_id")
+_POSITIVE = tuple(f.snapshot for f in FIELDS if f.positive)
+_IDS = tuple(f.snapshot for f in FIELDS if f.shape == "id")
+_SHAPES = {"vector": (3,), "scalar": (), "tensor": (3, 3), "id": ()}
 
 
 class RestartError(Exception):
@@ -66,12 +66,11 @@ def _read(f: h5py.File, case: Case, n: int) -> tuple[dict, dict, list[str]]:
         problems.append(f"step: must be >= 0, got {attrs['step']}")
     if attrs["dimension"] is not None and attrs["dimension"] != case.dimension:
         problems.append(f"dimension: the snapshot is {attrs['dimension']}D, the deck is {case.dimension}D")
-    shapes = {"position": (n, 3), "velocity": (n, 3), **{k: (n,) for k in _SCALARS + _IDS}}
-    if case.materials.any_strength:
-        shapes |= {"stress_deviator": (n, 3, 3), "plastic_strain": (n,)}
-        for name in ("plastic_work", "deviatoric_work"):  # (an older version's snapshot lacks them: zero)
-            if name in f:
-                shapes[name] = (n,)
+    # Every field of the registry that snapshots hold; the strength fields only with strength
+    # (zero without), those an older version did not write only if present (zero if not).
+    shapes = {field.snapshot: (n,) + _SHAPES[field.shape] for field in FIELDS
+              if field.snapshot is not None and (case.materials.any_strength or not field.strength)
+              and (field.since_start or field.snapshot in f)}
     pos = f.get("position")
     if isinstance(pos, h5py.Dataset) and pos.ndim >= 1 and pos.shape[0] != n:
         problems.append(f"the snapshot has {pos.shape[0]} particles, the deck makes {n}; restart with the deck that "
@@ -179,22 +178,23 @@ def _check_values(d: dict, case: Case, problems) -> None:
         problems.append(f"particle_id: must number the particles 0..{n - 1}, each once")
 
 
+# The dtype of each integer field in Particles.
+_ID_TYPES = {"mat": np.int32, "body": np.int32, "pid": np.int64}
+
+
 def _particles(d: dict, dimension: int) -> Particles:
     n = d["density"].shape[0]
-    f64 = {k: np.ascontiguousarray(d[k], dtype=np.float64) for k in _SCALARS}
-    return Particles(
-        x=np.ascontiguousarray(d["position"][:, :dimension], dtype=np.float64),
-        v=np.ascontiguousarray(d["velocity"][:, :dimension], dtype=np.float64),
-        rho=f64["density"], e=f64["internal_energy"], h=f64["smoothing_length"], m=f64["mass"],
-        p=f64["pressure"], c=f64["sound_speed"], h0=f64["initial_smoothing_length"],
-        mat=d["material_id"].astype(np.int32), body=d["body_id"].astype(np.int32),
-        pid=d["particle_id"].astype(np.int64),
-        tau=np.ascontiguousarray(d["stress_deviator"], dtype=np.float64) if "stress_deviator" in d
-        else np.zeros((n, 3, 3)),
-        eps_p=np.ascontiguousarray(d["plastic_strain"], dtype=np.float64) if "plastic_strain" in d else np.zeros(n),
-        w_p=np.ascontiguousarray(d["plastic_work"], dtype=np.float64) if "plastic_work" in d else np.zeros(n),
-        w_dev=np.ascontiguousarray(d["deviatoric_work"], dtype=np.float64) if "deviatoric_work" in d
-        else np.zeros(n))
+    values = {}
+    for f in FIELDS:
+        if f.snapshot not in d:  # a strength field of a fluid run, or one an older version lacks
+            values[f.name] = np.zeros((n,) + _SHAPES[f.shape])
+        elif f.shape == "id":
+            values[f.name] = d[f.snapshot].astype(_ID_TYPES[f.name])
+        elif f.shape == "vector":
+            values[f.name] = np.ascontiguousarray(d[f.snapshot][:, :dimension], dtype=np.float64)
+        else:
+            values[f.name] = np.ascontiguousarray(d[f.snapshot], dtype=np.float64)
+    return Particles(**values)
 
 
 def deck_differences(snapshot_deck: str, deck: dict) -> list[str]:

@@ -17,10 +17,11 @@ from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
 from gsph_cli.analysis.monitor import CSV_NAME as MONITOR_CSV
 from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
-from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles, scan_particles
+from gsph_cli.core.fields import EVOLVED, FIELDS
+from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles
 from gsph_cli.core.state import Particles
-from gsph_cli.core.stepper import REORDER_EVERY, GodunovStepper
-from gsph_cli.core.timestep import particle_time_steps, rate_time_step
+from gsph_cli.core.stepper import REORDER_EVERY, Stepper
+from gsph_cli.core.timestep import NO_BOUND, PROBE, Vote, smallest
 from gsph_cli.deck import resolved_deck_text
 from gsph_cli.output import Field, OutputError, SnapshotSeries
 from gsph_cli.output.atomic import remove_quietly, temp_path, write_text_atomic
@@ -42,8 +43,6 @@ EXIT_OUTPUT = 4
 # end: rewriting them at every snapshot made output.every_steps = 1 quadratic in time.
 INDEX_SECONDS = 2.0
 
-# What a step changes; kept from the step before so an unstable step can be undone.
-_EVOLVED = ("x", "v", "rho", "e", "h", "tau", "eps_p", "w_p", "w_dev")
 _DIAGNOSED = 10  # offending particles listed in a diagnosis
 _PROBE_HALVINGS = 30
 _RETRIES = 10  # halvings of a rejected step before the run is declared unstable
@@ -95,27 +94,20 @@ class RunResult:
 
 
 def snapshot_fields(p: Particles, strength: bool) -> tuple[np.ndarray, list[Field]]:
-    """Positions and the fields a snapshot holds, padded to 3-vectors for ParaView; the
-    stress deviator and plastic strain only when some material has strength. Together
-    with the time and step they are everything a restart needs."""
+    """Positions and the fields a snapshot holds (the field registry, core.fields), vectors
+    padded to 3 components for ParaView; the strength fields only when some material has
+    strength. Together with the time and step they are everything a restart needs."""
     n, d = p.n, p.dimension
-    vel = np.zeros((n, 3))
-    vel[:, :d] = p.v
-    extra = [Field("stress_deviator", p.tau, "Pa"), Field("plastic_strain", p.eps_p, "1"),
-             Field("plastic_work", p.w_p, "J/kg"), Field("deviatoric_work", p.w_dev, "J/kg")] if strength else []
-    return p.x, extra + [
-        Field("velocity", vel, "m/s"),
-        Field("density", p.rho, "kg/m^3"),
-        Field("pressure", p.p, "Pa"),
-        Field("internal_energy", p.e, "J/kg"),
-        Field("sound_speed", p.c, "m/s"),
-        Field("smoothing_length", p.h, "m"),
-        Field("initial_smoothing_length", p.h0, "m"),
-        Field("mass", p.m, "kg"),
-        Field("material_id", p.mat, "1"),
-        Field("body_id", p.body, "1"),
-        Field("particle_id", p.pid, "1"),
-    ]
+    out = []
+    for f in FIELDS:
+        if f.snapshot is None or f.name == "x" or (f.strength and not strength):
+            continue
+        data = getattr(p, f.name)
+        if f.shape == "vector":
+            data = np.zeros((n, 3))
+            data[:, :d] = getattr(p, f.name)
+        out.append(Field(f.snapshot, data, f.unit))
+    return p.x, out
 
 
 def next_output_time(t: float, every: float, t_end: float = np.inf) -> float:
@@ -249,12 +241,13 @@ class Simulation:
         self.output_error: str | None = None
         self.particles = restart.particles if restart else particles if particles is not None \
             else case.initial_particles()
-        self.stepper = case.stepper(self.particles, reorder=restart is None)
+        self.stepper: Stepper = case.stepper(self.particles, reorder=restart is None)
         self.stepper.refresh_eos()
         self.t = restart.time if restart else 0.0
         self.steps = restart.step if restart else 0
         self.first_step = self.steps
         self.dt = 0.0
+        self.vote: Vote = NO_BOUND  # the bound of the last step and its reason
         self.initial = restart.initial if restart else Totals.of(self.particles)
         shear = case.materials.shear_modulus
         self.history = History.read(self.out_dir / "history.csv", self.steps, shear) if restart and self.out_dir \
@@ -266,7 +259,7 @@ class Simulation:
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.rejected_steps = 0
-        self._good = {name: getattr(self.particles, name).copy() for name in _EVOLVED}
+        self._good = {name: getattr(self.particles, name).copy() for name in EVOLVED}
         self.wall["setup"] = time.perf_counter() - t0
 
     # -- pieces ------------------------------------------------------------------
@@ -277,7 +270,9 @@ class Simulation:
         tiny = self.case.stepper(few)
         tiny.refresh_eos()
         tiny.step(min(tiny.stable_dt(), self.case.t_end) * 1e-3)
-        self._scan()
+        tiny.vote(1.0)
+        tiny.limiting_particles(1.0, 1)
+        tiny.scan(self.case.domain)
         self.wall["jit_compile"] = time.perf_counter() - t0
 
     def _claim(self, path: Path) -> None:
@@ -323,11 +318,6 @@ class Simulation:
                           vtu=final or self.series.next_index % o.vtu_every == 0)
         self.wall["output"] += time.perf_counter() - t0
 
-    def _scan(self, p: Particles | None = None) -> tuple[int, int]:
-        p, domain = p if p is not None else self.particles, self.case.domain
-        lo, hi = domain if domain is not None else (np.zeros(0), np.zeros(0))
-        return scan_particles(p.n, p.x, p.v, p.rho, p.e, p.h, p.p, p.tau, p.mat, self.case.materials.eos, lo, hi)
-
     def _keep_good(self) -> None:
         for name, saved in self._good.items():
             np.copyto(saved, getattr(self.particles, name))
@@ -337,18 +327,11 @@ class Simulation:
             np.copyto(getattr(self.particles, name), saved)
         self.stepper.refresh_eos()
 
-    def _time_step_limiters(self) -> np.ndarray:
-        """The particles that hold the time step down, smallest first: each one's own CFL and
-        rate bounds (as in the step; the rates are the last step's)."""
-        p, st = self.particles, self.stepper
-        own = np.empty(p.n)
-        particle_time_steps(p.n, p.h, p.c, p.v, p.rho, p.mat, self.case.materials.shear_modulus, self.case.scheme.cfl,
-                            st.v_old, self.dt, st.drho_dt, self.case.rate_limit, own)
-        return np.argsort(own)[:_DIAGNOSED]
-
     def _diagnose(self, check: int, first: int, dt: float, dt0: float) -> dict:
         p = self.particles
-        bad = self._time_step_limiters() if check == TIME_STEP else \
+        # A collapsed step: the particles that hold it down, smallest own bound first (CFL and
+        # the last step's rates, as in the vote).
+        bad = self.stepper.limiting_particles(self.case.rate_limit, _DIAGNOSED) if check == TIME_STEP else \
             offending_particles(check, p, self.case.materials.eos, self.case.domain)
         if first >= 0 and first not in bad:
             bad = np.concatenate([[first], bad])
@@ -360,7 +343,8 @@ class Simulation:
                 "pressure": float(p.p[i]), "internal_energy": float(p.e[i]), "smoothing_length": float(p.h[i]),
             })
         return {"check": CHECK_NAMES[check], "step": self.steps + 1, "time": self.t + (dt if check != TIME_STEP else 0),
-                "dt": dt, "initial_dt": dt0, "particles_failing": int(len(bad)), "particles": listed,
+                "dt": dt, "initial_dt": dt0, "limited_by": self.vote.describe(p.pid),
+                "particles_failing": int(len(bad)), "particles": listed,
                 "last_good": {"step": self.steps, "time": self.t}}
 
     def _write_failed_state(self, diagnosis: dict) -> None:
@@ -381,30 +365,27 @@ class Simulation:
             remove_quietly(tmp)
             raise OutputError(f"cannot write {final}: {describe(exc)}", final) from exc
 
-    def _time_step(self, rate_bound: float) -> float:
-        return min(self.stepper.stable_dt(), rate_bound)
+    def _time_step(self, first_bound: Vote) -> Vote:
+        """The vote for the next step: the stepper's (CFL, and the rates of its last step), or
+        before the first step the CFL bound and the trial steps' rate bound."""
+        if self.stepper.dt_last > 0.0:
+            return self.stepper.vote(self.case.rate_limit)
+        return smallest(self.stepper.vote(), first_bound)
 
-    def _rate_bound(self, stepper: GodunovStepper, dt: float) -> float:
-        """The rate limit for the next step from the step just taken by `stepper`."""
-        if self.case.rate_limit <= 0.0 or dt <= 0.0:
-            return np.inf
-        q = stepper.p
-        return rate_time_step(q.n, q.h, q.v, stepper.v_old, dt, q.rho, stepper.drho_dt, self.case.rate_limit)
-
-    def _probe_rate_bound(self) -> float:
+    def _probe_rate_bound(self) -> Vote:
         """Before the first step the rates are unknown: take a trial step on a copy, halving
         it until the trial state is sane (a strong contact can need far less than CFL)."""
         if self.case.rate_limit <= 0.0:
-            return np.inf
+            return NO_BOUND
         dt = min(self.stepper.stable_dt(), self.case.t_end - self.t)
         for _ in range(_PROBE_HALVINGS):
             trial = self.case.stepper(self.particles.copy())
             trial.step(dt)
-            bound = self._rate_bound(trial, dt)
-            if self._scan(trial.p)[0] == OK and bound > 0.0:
+            bound = trial.rate_vote(self.case.rate_limit)
+            if trial.scan(self.case.domain)[0] == OK and bound.dt > 0.0:
                 return bound
             dt *= 0.5
-        return dt
+        return Vote(dt, PROBE, -1)
 
     # -- the loop ------------------------------------------------------------------
     def run(self) -> RunResult:
@@ -426,7 +407,7 @@ class Simulation:
             if self.signals is None:
                 guard.restore()
 
-    def _start_up(self, guard: SignalGuard) -> float | None:
+    def _start_up(self, guard: SignalGuard) -> Vote | None:
         """Compile and probe the first step's rates; None if a signal came meanwhile."""
         try:
             with guard.interruptible():  # a cold compile can take a minute: stop at once
@@ -444,17 +425,17 @@ class Simulation:
     def _run(self, guard: SignalGuard) -> RunResult:
         case = self.case
         self._open_series()
-        rate_bound = self._start_up(guard)
+        first_bound = self._start_up(guard)
         if self.monitor is not None:
             self.monitor.record(self.t, self.steps, self.particles)
         if self.restart is None:
             self.history.record(self.t, self.steps, 0.0, self.particles)
             self._write()
-        if rate_bound is None:
+        if first_bound is None:
             return self._result("interrupted", guard.exit_code, None)
         every, every_steps = case.output.every, case.output.every_steps
         next_time = next_output_time(self.t, every, case.t_end)
-        dt0 = self._time_step(rate_bound)
+        dt0 = self._time_step(first_bound).dt
         dt_floor = case.dt_min_fraction * dt0
         if self.progress:
             self.progress.start(self)
@@ -467,7 +448,8 @@ class Simulation:
                     status, code = "interrupted", EXIT_SIGNAL[guard.received]
                     break
                 target = min(case.t_end, next_time)
-                dt = landing_step(self.t, self._time_step(rate_bound), target)
+                self.vote = self._time_step(first_bound)
+                dt = landing_step(self.t, self.vote.dt, target)
                 if not (dt > 0.0 and (dt >= dt_floor or target - self.t < dt_floor)):  # also a NaN dt
                     status, code = "unstable", EXIT_UNSTABLE
                     diagnosis = self._diagnose(TIME_STEP, -1, dt, dt0)
@@ -475,7 +457,7 @@ class Simulation:
                 self._keep_good()
                 for attempt in range(_RETRIES + 1):
                     self.stepper.step(dt)
-                    check, first = self._scan()
+                    check, first = self.stepper.scan(case.domain)
                     if check == OK or attempt == _RETRIES or 0.5 * dt < dt_floor:
                         break
                     # A step that spoils the state is taken again at half the size (a strong
@@ -490,7 +472,6 @@ class Simulation:
                     self._write_failed_state(diagnosis)
                     self._restore_good()
                     break
-                rate_bound = self._rate_bound(self.stepper, dt)
                 self.t = target if self.t + dt >= target else self.t + dt
                 self.steps += 1
                 if self.steps % REORDER_EVERY == 0:  # a restart from this step's snapshot resumes in this order
