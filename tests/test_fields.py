@@ -26,6 +26,12 @@ def test_every_particle_field_has_one_row():
     assert sorted(f.name for f in FIELDS) == sorted(f.name for f in fields(Particles))
     assert len({f.snapshot for f in FIELDS}) == len(FIELDS)
     assert set(EXTENDED.values()) <= GHOST_KINDS
+    case = build_case(load_deck(DECKS / "taylor_bar_gsph.toml", ["bodies.*.spacing=1e-3"]))
+    p = case.initial_particles()
+    for f in FIELDS:
+        a = getattr(p, f.name)
+        assert a.dtype == f.dtype, f.name
+        assert a.shape[1:] == {"vector": (p.dimension,), "tensor": (3, 3)}.get(f.shape, ()), f.name
 
 
 @pytest.mark.parametrize("strength", [False, True])

@@ -22,6 +22,7 @@ class FieldSpec:
     strength: bool = False  # written only when some material has strength
     positive: bool = False  # a restart refuses a value <= 0
     since_start: bool = True  # False: a restart from an older snapshot that lacks it takes zeros
+    dtype: str = "float64"  # of the Particles array
 
 
 # In snapshot order (the order of the datasets and columns of every format).
@@ -39,9 +40,9 @@ FIELDS = (
     FieldSpec("h", "m", "scalar", "scalar", True, "smoothing_length", positive=True),
     FieldSpec("h0", "m", "scalar", None, False, "initial_smoothing_length", positive=True),
     FieldSpec("m", "kg", "scalar", "scalar", False, "mass", positive=True),
-    FieldSpec("mat", "1", "id", "scalar", False, "material_id"),
-    FieldSpec("body", "1", "id", None, False, "body_id"),
-    FieldSpec("pid", "1", "id", None, False, "particle_id"),
+    FieldSpec("mat", "1", "id", "scalar", False, "material_id", dtype="int32"),
+    FieldSpec("body", "1", "id", None, False, "body_id", dtype="int32"),
+    FieldSpec("pid", "1", "id", None, False, "particle_id", dtype="int64"),
 )
 
 BY_NAME = {f.name: f for f in FIELDS}

@@ -244,9 +244,6 @@ def _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs):
     mat = st.mat
     mat_eos = mt.eos
     mat_par = mt.par
-    grad_rho = gr.rho
-    grad_p = gr.p
-    grad_v = gr.v
     d = v.shape[1]
     r = geo[k, GEO_R]
     n0 = geo[k, GEO_N]
@@ -256,13 +253,12 @@ def _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs):
     u_l = project(v, j, n0, n1, n2, d)
     rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
     if sc.half_step:
-        rec = _hancock_pair(i, j, r, n0, n1, n2, d, sc.order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
-                            hs.rho, hs.p, hs.v)
+        rec = _hancock_pair(i, j, r, (n0, n1, n2), sc.order, st, u_r, u_l, gr, hs)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     elif sc.order == 2:
-        rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
+        rec = _muscl_pair(i, j, r, (n0, n1, n2), dt, st, u_r, u_l, gr)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
@@ -408,8 +404,16 @@ def _admissible(rec, rho_a, p_a, gas_a, rho_b, p_b, gas_b):
 
 
 @njit(cache=True, inline="always")
-def _muscl_pair(ia, ib, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v):
+def _muscl_pair(ia, ib, r, normal, dt, st, u_r, u_l, gr):
     """Limited second-order right (ia) and left (ib) states of rho, P and v . n, eqs (22)-(26)."""
+    n0, n1, n2 = normal
+    d = st.v.shape[1]
+    rho = st.rho
+    p = st.p
+    c = st.c
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
     dq = (rho[ia] - rho[ib]) / r
     rho_r = muscl_right_state(rho[ia], van_leer_slope(dq, project(grad_rho, ia, n0, n1, n2, d)), r, c[ia], dt)
     rho_l = muscl_left_state(rho[ib], van_leer_slope(dq, project(grad_rho, ib, n0, n1, n2, d)), r, c[ib], dt)
@@ -423,10 +427,20 @@ def _muscl_pair(ia, ib, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, gra
 
 
 @njit(cache=True, inline="always")
-def _hancock_pair(ia, ib, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v, rho_h, p_h, v_h):
+def _hancock_pair(ia, ib, r, normal, order, st, u_r, u_l, gr, hs):
     """Right (ia) and left (ib) states of rho, P and v . n at the pair's midpoint and t + dt/2:
     the half-step values, extrapolated in space by the van Leer slopes of the particle values
     at order 2, taken as they are at order 1."""
+    n0, n1, n2 = normal
+    d = st.v.shape[1]
+    rho = st.rho
+    p = st.p
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
+    rho_h = hs.rho
+    p_h = hs.p
+    v_h = hs.v
     uh_r = project(v_h, ia, n0, n1, n2, d)
     uh_l = project(v_h, ib, n0, n1, n2, d)
     if order == 1:

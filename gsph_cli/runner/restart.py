@@ -178,22 +178,16 @@ def _check_values(d: dict, case: Case, problems) -> None:
         problems.append(f"particle_id: must number the particles 0..{n - 1}, each once")
 
 
-# The dtype of each integer field in Particles.
-_ID_TYPES = {"mat": np.int32, "body": np.int32, "pid": np.int64}
-
-
 def _particles(d: dict, dimension: int) -> Particles:
     n = d["density"].shape[0]
     values = {}
     for f in FIELDS:
         if f.snapshot not in d:  # a strength field of a fluid run, or one an older version lacks
             values[f.name] = np.zeros((n,) + _SHAPES[f.shape])
-        elif f.shape == "id":
-            values[f.name] = d[f.snapshot].astype(_ID_TYPES[f.name])
         elif f.shape == "vector":
-            values[f.name] = np.ascontiguousarray(d[f.snapshot][:, :dimension], dtype=np.float64)
+            values[f.name] = np.ascontiguousarray(d[f.snapshot][:, :dimension], dtype=f.dtype)
         else:
-            values[f.name] = np.ascontiguousarray(d[f.snapshot], dtype=np.float64)
+            values[f.name] = np.ascontiguousarray(d[f.snapshot], dtype=f.dtype)
     return Particles(**values)
 
 
