@@ -78,6 +78,13 @@ def test_time_step_collapse(small_deck, tmp_path, monkeypatch, capsys):
     assert main(["run", "--quiet", "--set", "case.dt_min_fraction=0.9", str(small_deck)]) == 3
     err = capsys.readouterr().err
     assert "the time step collapsed" in err
+    # The vote names its limiter and particle: the signal speed at a particle of a front, one
+    # of those the diagnosis lists as holding the step down.
+    d = json.loads((tmp_path / "out" / "summary.json").read_text())["diagnosis"]
+    assert d["limited_by"].startswith("CFL (signal speed) at particle ")
+    assert f"limited by {d['limited_by']}" in err
+    named = int(d["limited_by"].rsplit(" ", 1)[1])
+    assert named in [q["particle_id"] for q in d["particles"]]
 
 
 def _fields(snap):

@@ -81,6 +81,7 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
     drho_dt = rates.drho_dt
     acc = rates.acc
     de_dt = rates.de_dt
+    shear_modulus = mt.shear_modulus
     d = v.shape[1]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.zeros((3, 3))
@@ -140,9 +141,9 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
             if d > 2:
                 acc[i, 2] = a2
             de_dt[i] = -work
-            G = mt.shear_modulus[mat[i]]
+            G = shear_modulus[mat[i]]
             if strength and G > 0.0:
-                velocity_gradient(i, v, vol, pr, L)
+                velocity_gradient(i, v, vol, first, count, nbr, geo, L)
                 deviatoric_stress_rate(L, tau[i], G, eps, omega, dtau_dt[i])
             else:
                 for q in range(3):
@@ -162,16 +163,21 @@ def advance(n, dt, s0, dx, rates, dtau, st):
     dv = rates.acc
     drho = rates.drho_dt
     de = rates.de_dt
+    x0 = s0.x
+    v0 = s0.v
+    rho0 = s0.rho
+    e0 = s0.e
+    tau0 = s0.tau
     d = x.shape[1]
     for i in prange(n):
         for q in range(d):
-            x[i, q] = s0.x[i, q] + dt * dx[i, q]
-            v[i, q] = s0.v[i, q] + dt * dv[i, q]
-        rho[i] = s0.rho[i] + dt * drho[i]
-        e[i] = s0.e[i] + dt * de[i]
+            x[i, q] = x0[i, q] + dt * dx[i, q]
+            v[i, q] = v0[i, q] + dt * dv[i, q]
+        rho[i] = rho0[i] + dt * drho[i]
+        e[i] = e0[i] + dt * de[i]
         for q in range(3):
             for s in range(3):
-                tau[i, q, s] = s0.tau[i, q, s] + dt * dtau[i, q, s]
+                tau[i, q, s] = tau0[i, q, s] + dt * dtau[i, q, s]
 
 
 @njit(cache=True, parallel=True)
@@ -190,18 +196,23 @@ def extrapolate_and_yield(n, s0, st, h_max, mt):
     shear_modulus = mt.shear_modulus
     yield_stress = mt.yield_stress
     hardening = mt.hardening
+    x0 = s0.x
+    v0 = s0.v
+    rho0 = s0.rho
+    e0 = s0.e
+    tau0 = s0.tau
     d = x.shape[1]
     for i in prange(n):
         for q in range(d):
-            x[i, q] = 2.0 * x[i, q] - s0.x[i, q]
-            v[i, q] = 2.0 * v[i, q] - s0.v[i, q]
-        rho_new = 2.0 * rho[i] - s0.rho[i]
-        h[i] = min(h[i] * (s0.rho[i] / rho_new) ** (1.0 / d), h_max[i])
+            x[i, q] = 2.0 * x[i, q] - x0[i, q]
+            v[i, q] = 2.0 * v[i, q] - v0[i, q]
+        rho_new = 2.0 * rho[i] - rho0[i]
+        h[i] = min(h[i] * (rho0[i] / rho_new) ** (1.0 / d), h_max[i])
         rho[i] = rho_new
-        e[i] = 2.0 * e[i] - s0.e[i]
+        e[i] = 2.0 * e[i] - e0[i]
         for q in range(3):
             for s in range(3):
-                tau[i, q, s] = 2.0 * tau[i, q, s] - s0.tau[i, q, s]
+                tau[i, q, s] = 2.0 * tau[i, q, s] - tau0[i, q, s]
         k = mat[i]
         if shear_modulus[k] > 0.0:
             y = flow_stress(yield_stress[k], hardening[k], eps_p[i])

@@ -85,6 +85,10 @@ def stress_predictor(n, st, pr, mt, dt, rz, tau_new):
     tau = st.tau
     radius = st.radius
     shear_modulus = mt.shear_modulus
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
@@ -93,7 +97,7 @@ def stress_predictor(n, st, pr, mt, dt, rz, tau_new):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             G = shear_modulus[mat[i]]
             if G > 0.0:
-                velocity_gradient(i, v, vol, pr, L)
+                velocity_gradient(i, v, vol, first, count, nbr, geo, L)
                 if rz:
                     L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
@@ -154,10 +158,15 @@ def trial_return(tau, yield_stress0, hardening, G, eps_p):
 @njit(cache=True, parallel=True)
 def return_predictor(n, st, mt, tau_half):
     """trial_return of every particle's predicted stress (the kernel-switch path of "hancock")."""
+    mat = st.mat
+    eps_p = st.eps_p
+    shear_modulus = mt.shear_modulus
+    yield_stress = mt.yield_stress
+    hardening = mt.hardening
     for i in prange(n):
-        k = st.mat[i]
-        if mt.shear_modulus[k] > 0.0:
-            trial_return(tau_half[i], mt.yield_stress[k], mt.hardening[k], mt.shear_modulus[k], st.eps_p[i])
+        k = mat[i]
+        if shear_modulus[k] > 0.0:
+            trial_return(tau_half[i], yield_stress[k], hardening[k], shear_modulus[k], eps_p[i])
 
 
 @njit(cache=True, parallel=True)
@@ -244,14 +253,10 @@ def deviatoric_acceleration(n, st, pr, sw, dt, conservative_energy, v_old):
 
 
 @njit(cache=True, inline="always")
-def deviatoric_work(i, v_half, vol, pr, tau):
+def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
     """sum_j V_j (v_i - v_j) . tau_av . grad_i W_ij: -rho_i de'_i/dt, eq (33) in the form that
     balances the force pair by pair with the full relative velocity (the printed form
     projects it on n_ij and loses the shear work)."""
-    first = pr.first
-    count = pr.count
-    nbr = pr.nbr
-    geo = pr.geo
     d = v_half.shape[1]
     # Written out per dimension, terms in the order a, then b (as velocity_gradient).
     ti00, ti01, ti02 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 0, 2]
@@ -312,20 +317,24 @@ def work_and_stress_corrector(n, st, pr, mt, sw, dt, tau_spin, rz):
     shear_modulus = mt.shear_modulus
     yield_stress = mt.yield_stress
     hardening = mt.hardening
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.empty((3, 3))
         tau_dot = np.empty((3, 3))
         eps_dot = np.empty((3, 3))
         omega = np.empty((3, 3))
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            de = dt * (-deviatoric_work(i, v_half, vol, pr, tau_w) / rho_w[i]
+            de = dt * (-deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau_w) / rho_w[i]
                        - hoop[i] * v_half[i, 0])
             e[i] += de
             w_dev[i] += de
             k = mat[i]
             G = shear_modulus[k]
             if G > 0.0:
-                velocity_gradient(i, v_tc, vol, pr, L)
+                velocity_gradient(i, v_tc, vol, first, count, nbr, geo, L)
                 if rz:
                     L[2, 2] = hoop_strain_rate(v_tc[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)

@@ -57,21 +57,22 @@ class GodunovStepper(Stepper):
         self._no_gradients = Gradients(np.zeros((1, d)), np.zeros((1, d)), np.zeros((1, d, d)))  # never read
 
     def step(self, dt: float) -> None:
+        """The stages in order; each reads the State st (the buffers, ghost rows included)."""
         t0 = time.perf_counter()
-        rows, pairs, t0 = self._neighbours(t0)
+        rows, pairs, t0 = self._neighbours(t0)  # ghost rows, pair lists
         st = self.state()
         self._volumes(st, rows)
-        grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)
-        self._hydrodynamic_stage(st, pairs, dt, grads, half)
+        grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)  # eq 21; hancock: t + dt/2
+        self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20
         t0 = self.times.add("hydrodynamic", t0)
-        hydrodynamic_update(self.p.n, dt, st, self.rates, self.scheme.conservative_energy, self.rz)
+        hydrodynamic_update(self.p.n, dt, st, self.rates, self.scheme.conservative_energy, self.rz)  # eq 28
         t0 = self.times.add("update", t0)
-        if self.strength:
+        if self.strength:  # section 6.2, at rho~
             self._refresh(st.v, "vector")
             self._refresh(st.rho)
             self._deviatoric_stage(st, pairs, dt, rows)
             t0 = self.times.add("deviatoric", t0)
-        end_of_step_update(self.p.n, dt, st, self.rates, self.h_max, self.mt)
+        end_of_step_update(self.p.n, dt, st, self.rates, self.h_max, self.mt)  # eqs 35, 36, the EOS
         self._finish(dt, t0)
 
     # -- stages ---------------------------------------------------------------------

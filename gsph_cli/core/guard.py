@@ -39,16 +39,8 @@ def _finite_rows(a, i):
 
 
 @njit(cache=True, inline="always")
-def _check(i, st, mat_eos, domain_lo, domain_hi):
+def _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
     """The first check particle i fails, or OK."""
-    x = st.x
-    v = st.v
-    rho = st.rho
-    e = st.e
-    h = st.h
-    p = st.p
-    tau = st.tau
-    mat = st.mat
     if not (_finite_rows(x, i) and _finite_rows(v, i) and math.isfinite(rho[i]) and math.isfinite(e[i])
             and math.isfinite(h[i]) and math.isfinite(p[i])):
         return NOT_FINITE
@@ -72,13 +64,22 @@ def _check(i, st, mat_eos, domain_lo, domain_hi):
 def scan_particles(n, st, mt, domain_lo, domain_hi):
     """(check, particle) of the first failing particle of the State st in particle order, or
     (OK, -1). domain_lo/hi: the declared domain, or empty arrays when there is none."""
+    x = st.x
+    v = st.v
+    rho = st.rho
+    e = st.e
+    h = st.h
+    p = st.p
+    tau = st.tau
+    mat = st.mat
+    mat_eos = mt.eos
     first = n
     for i in prange(n):
-        if _check(i, st, mt.eos, domain_lo, domain_hi) != OK:
+        if _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi) != OK:
             first = min(first, i)
     if first == n:
         return OK, -1
-    return _check(first, st, mt.eos, domain_lo, domain_hi), first
+    return _check(first, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi), first
 
 
 def offending_particles(check: int, p, mat_eos, domain) -> np.ndarray:

@@ -47,15 +47,13 @@ class HalfStep(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def velocity_gradient(i, v, vol, pr, L):
+def velocity_gradient(i, v, vol, first, count, nbr, geo, L):
     """L[a, b] = sum_j V_j (v_j - v_i)_a (grad_i W_ij)_b, eq (21) for v; 3x3, zero outside the
     run's dimensions. Scalar accumulators: the 3x3 never leaves registers in the loop. The one
     velocity gradient of every scheme and stage (the GSPH slopes, the stress rate, AVSPH)."""
     d = v.shape[1]
-    geo = pr.geo
-    nbr = pr.nbr
     l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
-    for k in range(pr.first[i], pr.first[i] + pr.count[i]):
+    for k in range(first[i], first[i] + count[i]):
         j = nbr[k]
         w = vol[j] * geo[k, GEO_DWDR]
         g0 = geo[k, GEO_N] * w
@@ -88,10 +86,13 @@ def sph_gradients(n, st, pr, corrected, minv, gr):
 
     With `corrected`, also the inverse moment of the same sum (physics.gradient_correction)
     into minv[i], for correct_gradients; minv is not touched otherwise."""
-    d = st.v.shape[1]
+    v = st.v
+    d = v.shape[1]
     rho = st.rho
     p = st.p
     vol = st.vol
+    first = pr.first
+    count = pr.count
     geo = pr.geo
     nbr = pr.nbr
     grad_rho = gr.rho
@@ -107,7 +108,7 @@ def sph_gradients(n, st, pr, corrected, minv, gr):
                 grad_p[i, a] = 0.0
                 for b in range(d):
                     mom[a, b] = 0.0
-            for k in range(pr.first[i], pr.first[i] + pr.count[i]):
+            for k in range(first[i], first[i] + count[i]):
                 j = nbr[k]
                 w = vol[j] * geo[k, GEO_DWDR]  # V_j dW/dr
                 drho = rho[j] - rho[i]
@@ -122,7 +123,7 @@ def sph_gradients(n, st, pr, corrected, minv, gr):
                         g = geo[k, GEO_N + b] * w
                         for a in range(d):
                             mom[a, b] -= r * geo[k, GEO_N + a] * g  # (x_j - x_i)_a = -r n_a
-            velocity_gradient(i, st.v, vol, pr, L)
+            velocity_gradient(i, v, vol, first, count, nbr, geo, L)
             for a in range(d):
                 for b in range(d):
                     grad_v[i, a, b] = L[a, b]
@@ -232,18 +233,12 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 
 @njit(cache=True, inline="always")
-def _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs):
+def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v,
+               half_step, rho_h, p_h, v_h, rz):
     """(P*, u*, P mean) of pair (i, j) at entry k of i's list: right state i, left state j, along
     n_ij; P mean (physics.axisymmetric.acoustic_mean_pressure) only in rz, else 0.
     With half_step, the states start from the values predicted to t + dt/2 (rho_h, p_h, v_h);
     a pair whose states are not admissible takes the particle values at t."""
-    v = st.v
-    rho = st.rho
-    p = st.p
-    c = st.c
-    mat = st.mat
-    mat_eos = mt.eos
-    mat_par = mt.par
     d = v.shape[1]
     r = geo[k, GEO_R]
     n0 = geo[k, GEO_N]
@@ -252,20 +247,21 @@ def _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs):
     u_r = project(v, i, n0, n1, n2, d)
     u_l = project(v, j, n0, n1, n2, d)
     rho_r, p_r, ur, rho_l, p_l, ul = rho[i], p[i], u_r, rho[j], p[j], u_l
-    if sc.half_step:
-        rec = _hancock_pair(i, j, r, (n0, n1, n2), sc.order, st, u_r, u_l, gr, hs)
+    if half_step:
+        rec = _hancock_pair(i, j, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v,
+                            rho_h, p_h, v_h)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
-    elif sc.order == 2:
-        rec = _muscl_pair(i, j, r, (n0, n1, n2), dt, st, u_r, u_l, gr)
+    elif order == 2:
+        rec = _muscl_pair(i, j, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v)
         if _admissible(rec, rho[i], p[i], mat_eos[mat[i]] == IDEAL_GAS,
                        rho[j], p[j], mat_eos[mat[j]] == IDEAL_GAS):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
     ka, kb = mat[i], mat[j]
-    p_star, u_star = _riemann_star(sc.riemann, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+    p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
                                    mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if sc.axisymmetric else 0.0
+    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
     return p_star, u_star, p_mean
 
 
@@ -277,10 +273,28 @@ def pair_riemann(n, st, mt, pr, sc, dt, gr, hs, star):
     list is written only by the pair's lower end, once. The lists are walked stencil cell by
     stencil cell (block), which tells mirror_entry where in j's list to look. sc: the
     SchemeConfig (order, riemann, half_step, axisymmetric)."""
+    # The groups are unpacked here, one field per statement, and the loop hands plain arrays
+    # on (core.state: a group read inside a parallel loop cost this kernel 2.6x).
+    v = st.v
+    rho = st.rho
+    p = st.p
+    c = st.c
+    mat = st.mat
+    mat_eos = mt.eos
+    mat_par = mt.par
     first = pr.first
     block = pr.block
     nbr = pr.nbr
     geo = pr.geo
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
+    rho_h = hs.rho
+    p_h = hs.p
+    v_h = hs.v
+    order = sc.order
+    solver = sc.riemann
+    half_step = sc.half_step
     rz = sc.axisymmetric
     for i in prange(n):
         for o in range(block.shape[1] - 1):
@@ -288,7 +302,9 @@ def pair_riemann(n, st, mt, pr, sc, dt, gr, hs, star):
                 j = nbr[k]
                 if j < i:
                     continue
-                p_star, u_star, p_mean = _pair_star(i, j, k, st, mt, geo, sc, dt, gr, hs)
+                p_star, u_star, p_mean = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt,
+                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h,
+                                                    rz)
                 star[k, 0] = p_star
                 star[k, 1] = u_star
                 if rz:
@@ -404,16 +420,8 @@ def _admissible(rec, rho_a, p_a, gas_a, rho_b, p_b, gas_b):
 
 
 @njit(cache=True, inline="always")
-def _muscl_pair(ia, ib, r, normal, dt, st, u_r, u_l, gr):
+def _muscl_pair(ia, ib, r, n0, n1, n2, d, dt, rho, p, c, u_r, u_l, grad_rho, grad_p, grad_v):
     """Limited second-order right (ia) and left (ib) states of rho, P and v . n, eqs (22)-(26)."""
-    n0, n1, n2 = normal
-    d = st.v.shape[1]
-    rho = st.rho
-    p = st.p
-    c = st.c
-    grad_rho = gr.rho
-    grad_p = gr.p
-    grad_v = gr.v
     dq = (rho[ia] - rho[ib]) / r
     rho_r = muscl_right_state(rho[ia], van_leer_slope(dq, project(grad_rho, ia, n0, n1, n2, d)), r, c[ia], dt)
     rho_l = muscl_left_state(rho[ib], van_leer_slope(dq, project(grad_rho, ib, n0, n1, n2, d)), r, c[ib], dt)
@@ -427,20 +435,10 @@ def _muscl_pair(ia, ib, r, normal, dt, st, u_r, u_l, gr):
 
 
 @njit(cache=True, inline="always")
-def _hancock_pair(ia, ib, r, normal, order, st, u_r, u_l, gr, hs):
+def _hancock_pair(ia, ib, r, n0, n1, n2, d, order, rho, p, u_r, u_l, grad_rho, grad_p, grad_v, rho_h, p_h, v_h):
     """Right (ia) and left (ib) states of rho, P and v . n at the pair's midpoint and t + dt/2:
     the half-step values, extrapolated in space by the van Leer slopes of the particle values
     at order 2, taken as they are at order 1."""
-    n0, n1, n2 = normal
-    d = st.v.shape[1]
-    rho = st.rho
-    p = st.p
-    grad_rho = gr.rho
-    grad_p = gr.p
-    grad_v = gr.v
-    rho_h = hs.rho
-    p_h = hs.p
-    v_h = hs.v
     uh_r = project(v_h, ia, n0, n1, n2, d)
     uh_l = project(v_h, ib, n0, n1, n2, d)
     if order == 1:

@@ -24,27 +24,32 @@ class Rates(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def cfl_limit(i, st, mt, cfl):
+def cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl):
     """CFL * h_i / (c_i + |v_i|) for one particle, with c the longitudinal wave speed
     sqrt(c^2 + 4G / (3 rho)) for a material with strength; inf without a signal speed."""
-    v = st.v
     speed2 = 0.0
     for a in range(v.shape[1]):
         speed2 += v[i, a] * v[i, a]
-    signal = longitudinal_wave_speed(st.rho[i], st.c[i], mt.shear_modulus[st.mat[i]]) + math.sqrt(speed2)
-    return cfl * st.h[i] / signal if signal > 0.0 else math.inf
+    signal = longitudinal_wave_speed(rho[i], c[i], shear_modulus[mat[i]]) + math.sqrt(speed2)
+    return cfl * h[i] / signal if signal > 0.0 else math.inf
 
 
 @njit(cache=True, parallel=True)
 def cfl_time_step(n, st, mt, cfl):
     """(dt, i): dt = min_i cfl_limit(i), the CFL step, and the first particle that sets it
     (-1 if none has a signal speed)."""
+    h = st.h
+    c = st.c
+    v = st.v
+    rho = st.rho
+    mat = st.mat
+    shear_modulus = mt.shear_modulus
     blocks = (n + BLOCK - 1) // BLOCK
     best = np.full(blocks, math.inf)
     who = np.full(blocks, -1)
     for blk in prange(blocks):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            limit = cfl_limit(i, st, mt, cfl)
+            limit = cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl)
             if smaller(limit, best[blk]):
                 best[blk] = limit
                 who[blk] = i
@@ -140,11 +145,16 @@ def end_of_step_update(n, dt, st, rates, h_max, mt):
     h = st.h
     p = st.p
     c = st.c
+    mat = st.mat
+    rho = st.rho
+    e = st.e
     v_old = rates.v_old
     dh_dt = rates.dh_dt
+    mat_eos = mt.eos
+    mat_par = mt.par
     for i in prange(n):
         position_update(i, dt, x, v_old, v, h, dh_dt, h_max)
-        eos_update(i, st.mat, mt.eos, mt.par, st.rho, st.e, p, c)
+        eos_update(i, mat, mat_eos, mat_par, rho, e, p, c)
 
 
 @njit(cache=True, parallel=True)
@@ -159,7 +169,12 @@ def predicted_positions(n, dt, x, v, out):
 @njit(cache=True, parallel=True)
 def update_pressure(n, st, mt):
     """P and c from each particle's EOS."""
+    mat = st.mat
+    rho = st.rho
+    e = st.e
     p = st.p
     c = st.c
+    mat_eos = mt.eos
+    mat_par = mt.par
     for i in prange(n):
-        eos_update(i, st.mat, mt.eos, mt.par, st.rho, st.e, p, c)
+        eos_update(i, mat, mat_eos, mat_par, rho, e, p, c)

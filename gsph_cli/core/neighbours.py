@@ -194,21 +194,17 @@ class Cells(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, base, limit):
+def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block, base, limit):
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
     where each stencil cell's entries start (block[i, o], from the list's start); returns how
     many neighbours i has."""
-    cell_first = cells.cell_first
-    order = cells.order
-    xh = cells.xh
-    stencil = cells.stencil
     n_stencil = stencil.shape[1]
     d = x.shape[1]
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
     hi = h[i]
-    c = cells.cell_of[i]
+    c = cell_of[i]
     count = 0
     for o in range(n_stencil):
         block[i, o] = count
@@ -241,14 +237,20 @@ def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, base, limit
 def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
     """First pass: every particle's list (into the Pairs arrays `lists`) in its slot of `cap`
     entries, and its full count."""
-    first = lists.first  # (arrays written in a prange loop: bound one by one, see core.state)
+    first = lists.first  # (the groups unpacked before the loop, one field a statement: core.state)
     count = lists.count
     block = lists.block
     nbr = lists.nbr
     geo = lists.geo
+    cell_of = cells.cell_of
+    cell_first = cells.cell_first
+    order = cells.order
+    xh = cells.xh
+    stencil = cells.stencil
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, i * cap, cap)
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block,
+                                    i * cap, cap)
 
 
 @njit(cache=True)
@@ -273,12 +275,20 @@ def place_overflow(n_query, cap, count, first, overflow):
 def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
     is its exact count: no write strays into the next list)."""
+    first = lists.first
+    count = lists.count
     block = lists.block
     nbr = lists.nbr
     geo = lists.geo
+    cell_of = cells.cell_of
+    cell_first = cells.cell_first
+    order = cells.order
+    xh = cells.xh
+    stencil = cells.stencil
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, block, lists.first[i], lists.count[i])
+        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block, first[i],
+                         count[i])
 
 
 @njit(cache=True, parallel=True)
@@ -287,10 +297,13 @@ def pair_geometry(n, x, h, kernel, pr):
     positions, eq 29, with its own kernel; AVSPH's predicted state) into pr.geo: dW/dr, r and
     n; zero for a pair that would coincide."""
     d = x.shape[1]
-    geo = pr.geo  # (an array written in a prange loop must be bound outside it; see core.state)
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
     for i in prange(n):
-        for k in range(pr.first[i], pr.first[i] + pr.count[i]):
-            entry_geometry(k, i, pr.nbr[k], x, h, kernel, d, geo)
+        for k in range(first[i], first[i] + count[i]):
+            entry_geometry(k, i, nbr[k], x, h, kernel, d, geo)
 
 
 @njit(cache=True, inline="always")

@@ -1,18 +1,18 @@
 """Particle data as a struct of arrays, and the material table the hot loops read.
 
 The jitted kernels take their arrays in groups, each one argument (Numba compiles a
-namedtuple of arrays into a struct with static field access: ``st.rho[i]`` costs what
-``rho[i]`` did): the particle state (State, the stepper's buffers with their ghost rows),
+namedtuple of arrays as one argument with static field access): the particle state (State, the stepper's buffers with their ghost rows),
 the pair lists (neighbours.Pairs), the material table (Materials, from
 MaterialTable.arrays) and the per-scheme work arrays. The classes are module-level so that
 cached machine code finds them again.
 
-A Numba pitfall (0.68, measured): inside a prange loop, a store through a group's field
+Two Numba pitfalls (0.68, measured) fix how a parallel kernel uses its groups: it unpacks
+them before its prange loop, one field per statement (``rho = st.rho``), and the loop hands
+plain arrays to what it calls. Inside a prange loop a store through a group's field
 (``st.p[i] = ...``, also in a function inlined there) is lost, and so is one through a local
 bound by unpacking four or more fields at once (``v, e, rho, h = st.v, st.e, st.rho, st.h``);
-reads are fine. A parallel kernel binds the arrays it uses one per statement before its
-loop (``rho = st.rho``). tools/bitwise_check.py and tests/test_core_parallel.py catch a lost
-store.
+and a group read inside the loop is slow (pair_riemann 2.6x). tools/bitwise_check.py and
+tests/test_fields.py catch a lost store.
 """
 
 from dataclasses import dataclass, fields

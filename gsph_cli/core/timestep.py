@@ -68,12 +68,17 @@ def rate_limits(i, h, v_new, v_old, dt_last, rho, drho_dt, factor):
 def rate_time_step(n, st, rates, dt_last, factor):
     """(dt, limiter, i): the smallest rate limit over particles, ACCELERATION or DENSITY_RATE,
     and the first particle that sets it."""
+    h = st.h
+    v = st.v
+    rho = st.rho
+    v_old = rates.v_old
+    drho_dt = rates.drho_dt
     blocks = (n + BLOCK - 1) // BLOCK
     best = np.full(2 * blocks, math.inf)
     who = np.full(2 * blocks, -1)
     for blk in prange(blocks):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            by_acc, by_rho = rate_limits(i, st.h, st.v, rates.v_old, dt_last, st.rho, rates.drho_dt, factor)
+            by_acc, by_rho = rate_limits(i, h, v, v_old, dt_last, rho, drho_dt, factor)
             if smaller(by_acc, best[2 * blk]):
                 best[2 * blk] = by_acc
                 who[2 * blk] = i
@@ -92,8 +97,16 @@ def particle_time_steps(n, st, mt, cfl, rates, dt_last, factor, out):
     """out[i]: the step particle i alone allows, its CFL limit and (factor > 0 and a last
     step dt_last > 0) its rate limits; the minimum over i is the run's step. For the
     diagnosis of a collapsed step: which particles hold it down."""
+    h = st.h
+    c = st.c
+    v = st.v
+    rho = st.rho
+    mat = st.mat
+    shear_modulus = mt.shear_modulus
+    v_old = rates.v_old
+    drho_dt = rates.drho_dt
     for i in prange(n):
-        out[i] = cfl_limit(i, st, mt, cfl)
+        out[i] = cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl)
         if factor > 0.0 and dt_last > 0.0:
-            by_acc, by_rho = rate_limits(i, st.h, st.v, rates.v_old, dt_last, st.rho, rates.drho_dt, factor)
+            by_acc, by_rho = rate_limits(i, h, v, v_old, dt_last, rho, drho_dt, factor)
             out[i] = min(out[i], by_acc, by_rho)
