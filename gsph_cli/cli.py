@@ -17,6 +17,7 @@ from rich.text import Text
 
 from gsph_cli import __version__
 from gsph_cli.deck import DeckError, load_deck
+from gsph_cli.run_files import DECK, FAILED_STATE, LOG, MANIFEST, SNAPSHOT_RE, SUMMARY
 from gsph_cli.runner.signals import Interrupted, SignalGuard
 
 EXIT_OK = 0
@@ -56,6 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="print only errors")
     check = sub.add_parser("check", help="validate a deck and describe the case, without running it")
     deck_args(check)
+    check.add_argument("--threads", type=int, default=None,
+                       help="worker threads of the trial that estimates the cost (default: as gsph run chooses)")
     keys = sub.add_parser("keys", help="print the reference table of every deck key (Markdown)")
     keys.add_argument("--sweep", action="store_true", help="the keys of a sweep file instead")
     sweep = sub.add_parser("sweep", help="run a family of deck variants; score each against its cost")
@@ -90,7 +93,7 @@ def main(argv=None) -> int:
             return run_post_command(args, err)
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
-            return _check(deck, args.deck, err)
+            return _check(deck, args, err)
         return _run(deck, args, err, guard)
     except DeckError as exc:
         err.print(Text.assemble(("error:", "red"), f" {exc}"))
@@ -128,9 +131,13 @@ def _sweep(args, err: Console) -> int:
     return run_sweep(sweep, args.jobs, args.dask, args.target_error, args.list, console, err)
 
 
-def _check(deck: dict, deck_path: Path, err: Console) -> int:
+def _check(deck: dict, args, err: Console) -> int:
     from gsph_cli.case import build_case
+    from gsph_cli.runner.estimate import TRIAL_STEPS, estimate_run
 
+    deck_path = args.deck
+    if not _set_threads(args.threads, err):
+        return EXIT_BAD_INPUT
     case = build_case(deck)
     p = _initial_particles(case, deck_path)
     stepper = case.stepper(p, reorder=False)
@@ -146,10 +153,12 @@ def _check(deck: dict, deck_path: Path, err: Console) -> int:
         console.print(f"  {line}")
     for b, name in enumerate(case.body_names):
         console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
-    steps, seconds = _trial_estimate(deck, dt)
-    console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {steps:.3g} steps and {seconds:.2g} s of "
-                  f"stepping on this machine (from {TRIAL_STEPS} trial steps: their last dt and their cost "
-                  f"once compiled); output to {case.output.dir}")
+    threads = _default_threads(args, p.n)
+    est = estimate_run(deck, dt)
+    console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {est.steps:.3g} steps and {est.seconds:.2g} s "
+                  f"on {threads} thread(s) once compiled ({est.stepping_seconds:.2g} s stepping, "
+                  f"{est.output_seconds:.2g} s writing {est.snapshots} snapshots; from {TRIAL_STEPS} trial steps "
+                  f"through the run loop); output to {case.output.dir}")
     return EXIT_OK
 
 
@@ -174,31 +183,6 @@ def _describe(case, deck: dict) -> list[str]:
         ghosts.append("the axis mirror")
     return [f"geometry {geometry}; {method}", f"stages: {stages}", f"materials: {materials}",
             f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}"]
-
-
-TRIAL_STEPS = 20
-
-
-def _trial_estimate(deck: dict, dt: float) -> tuple[float, float]:
-    """(steps, stepping seconds) of the whole run, estimated from a trial: the first TRIAL_STEPS
-    steps (no output), timed after the first (which may compile), and t_end over the dt
-    they end with (the opening transient of an impact or a shock sets it)."""
-    import copy
-    import time as _time
-
-    from gsph_cli.case import build_case
-    from gsph_cli.runner.simulation import Simulation
-
-    trial = copy.deepcopy(deck)
-    trial["case"]["t_end"] = min(deck["case"]["t_end"], TRIAL_STEPS * dt)
-    sim = Simulation(build_case(trial), None)
-    sim.run()
-    dts = [row[2] for row in sim.history.rows if row[2] > 0.0]
-    steps_done = len(dts)
-    if steps_done < 2:
-        return deck["case"]["t_end"] / dt, 0.0
-    per_step = sim.wall["stepping"] / steps_done
-    return deck["case"]["t_end"] / dts[-2], per_step * deck["case"]["t_end"] / dts[-2]
 
 
 # Below this many particles a run uses one thread unless told otherwise: the threads'
@@ -305,9 +289,9 @@ def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
             return EXIT_BAD_INPUT
         restart, run_id = loaded
     out_dir = args.out if args.out is not None else args.restart.parent if restart else case.output.dir
-    if restart is None and args.out is None and _same_file(out_dir / "deck.toml", args.deck):
+    if restart is None and args.out is None and _same_file(out_dir / DECK, args.deck):
         out_dir = out_dir / RERUN_FOLDER  # a run's own deck.toml repeats the run beside it
-    if restart is None and _same_file(out_dir / "deck.toml", args.deck):
+    if restart is None and _same_file(out_dir / DECK, args.deck):
         err.print(f"error: the deck is {args.deck}, where the run would write its resolved deck; "
                   f"choose another output folder with --out or output.dir")
         return EXIT_BAD_INPUT
@@ -330,12 +314,12 @@ def _same_file(a: Path, b: Path) -> bool:
 
 def _simulate(case, particles, restart, folder, args, err: Console, guard: SignalGuard) -> int:
     from gsph_cli.output import OutputError
-    from gsph_cli.runner.progress import LOG_NAME, RunLog
+    from gsph_cli.runner.progress import RunLog
 
     console = Console(highlight=False, soft_wrap=True, markup=False)
     log = RunLog(console, err, quiet=args.quiet)
     try:
-        folder.claim(folder.path / LOG_NAME)
+        folder.claim(folder.path / LOG)
         log.open(folder.path, append=restart is not None)
     except OutputError as exc:
         err.print(f"error: writing output failed: {exc}")
@@ -367,8 +351,8 @@ def _finish(case, particles, restart, folder, args, guard: SignalGuard, log, con
     result = sim.run() if sim is not None else None
     summary = _summary(case, args, result, threads, restart, guard, folder.path)
     try:
-        folder.claim(folder.path / "summary.json")
-        write_text_atomic(folder.path / "summary.json", json.dumps(summary, indent=2) + "\n")
+        folder.claim(folder.path / SUMMARY)
+        write_text_atomic(folder.path / SUMMARY, json.dumps(summary, indent=2) + "\n")
     except OutputError as exc:
         log.error(f"error: writing output failed: {exc}")
         return EXIT_OUTPUT
@@ -386,7 +370,7 @@ def _finish(case, particles, restart, folder, args, guard: SignalGuard, log, con
 
 def _how_to_go_on(result, args, out_dir: Path) -> str:
     """The --restart that continues an interrupted run: its last HDF5 snapshot."""
-    written = [f for f in (result.files if result else []) if Path(f).name.startswith("snap_") and f.endswith(".h5")]
+    written = [f for f in (result.files if result else []) if (m := SNAPSHOT_RE.fullmatch(Path(f).name)) and m[2] == "h5"]
     snapshot = written[-1] if written else args.restart
     if snapshot is None:
         return f"no HDF5 snapshot was written to restart from (output.formats); the run is in {out_dir}"
@@ -396,13 +380,10 @@ def _how_to_go_on(result, args, out_dir: Path) -> str:
 def _summary(case, args, result, threads: int, restart, guard: SignalGuard, out_dir: Path) -> dict:
     """summary.json; a run interrupted before its first step has no result but a summary.
     Its files: those the run wrote, then run.log, the manifest and summary.json itself."""
-    from gsph_cli.runner.progress import LOG_NAME
-    from gsph_cli.runner.run_folder import MANIFEST
-
     base = {"gsph_version": __version__, "case": case.name, "t_end": case.t_end,
             "restarted_from": str(args.restart) if args.restart else None, "threads": threads,
             "peak_memory_bytes": peak_memory_bytes()}
-    own = [str(out_dir / name) for name in (LOG_NAME, MANIFEST, "summary.json")]
+    own = [str(out_dir / name) for name in (LOG, MANIFEST, SUMMARY)]
     if result is None:
         return base | {"status": "interrupted", "exit_code": guard.exit_code, "steps": restart.step if restart else 0,
                        "time": restart.time if restart else 0.0, "files": own}
@@ -441,7 +422,7 @@ def _report_instability(d: dict, log) -> None:
                   f"rho = {q['density']:.6g}, P = {q['pressure']:.6g}, e = {q['internal_energy']:.6g}, "
                   f"h = {q['smoothing_length']:.6g}")
     log.error(f"the last good state (step {d['last_good']['step']}, t = {d['last_good']['time']:.6g} s) is the "
-              f"last snapshot; the failed state is in failed_state.h5")
+              f"last snapshot; the failed state is in {FAILED_STATE}")
 
 
 if __name__ == "__main__":

@@ -230,7 +230,8 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     out = np.empty(n)
     st = _state(n, h, rho, c, v_new, mat)
     rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
-    mt = Materials(np.zeros(2, np.int64), np.zeros((2, 8)), shear, np.full(2, np.inf), np.zeros(2))
+    mt = Materials(eos=np.zeros(2, np.int64), par=np.zeros((2, 8)), strength=np.zeros(2, np.int64),
+                   strength_par=np.zeros((2, 4)), shear_modulus=shear)
     particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out)
     np.testing.assert_allclose(out, np.minimum(cfl, rate), rtol=1e-14)
     dt_cfl, i_cfl = cfl_time_step(n, st, mt, 0.3)

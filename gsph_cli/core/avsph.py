@@ -39,7 +39,8 @@ from gsph_cli.core.integrate import update_pressure
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, pair_geometry
 from gsph_cli.core.state import BLOCK
 from gsph_cli.core.stepper import Stepper
-from gsph_cli.physics.strength import deviatoric_stress_rate, flow_stress, return_with_work
+from gsph_cli.physics.plasticity import plastic_return
+from gsph_cli.physics.strength import deviatoric_stress_rate
 
 
 class Start(NamedTuple):
@@ -181,9 +182,10 @@ def advance(n, dt, s0, dx, rates, dtau, st):
 
 
 @njit(cache=True, parallel=True)
-def extrapolate_and_yield(n, s0, st, h_max, mt):
+def extrapolate_and_yield(n, s0, st, h_max, mt, dt):
     """End of the predictor-corrector step: state^{n+1} = 2 state^{n+1/2} - state^n; h follows
-    the density (h rho^(1/d) constant, the integral of eq 36), capped; von Mises return."""
+    the density (h rho^(1/d) constant, the integral of eq 36), capped; the return of the
+    material's strength kind over the step dt."""
     x = st.x
     v = st.v
     rho = st.rho
@@ -194,8 +196,8 @@ def extrapolate_and_yield(n, s0, st, h_max, mt):
     eps_p = st.eps_p
     w_p = st.w_p
     shear_modulus = mt.shear_modulus
-    yield_stress = mt.yield_stress
-    hardening = mt.hardening
+    strength = mt.strength
+    strength_par = mt.strength_par
     x0 = s0.x
     v0 = s0.v
     rho0 = s0.rho
@@ -215,11 +217,10 @@ def extrapolate_and_yield(n, s0, st, h_max, mt):
                 tau[i, q, s] = 2.0 * tau[i, q, s] - tau0[i, q, s]
         k = mat[i]
         if shear_modulus[k] > 0.0:
-            y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
-            if y < np.inf:
-                d_eps_p, w = return_with_work(tau[i], y, shear_modulus[k], hardening[k], rho[i])
-                eps_p[i] += d_eps_p
-                w_p[i] += w
+            d_eps_p, w = plastic_return(strength[k], strength_par[k], shear_modulus[k], tau[i], eps_p[i], w_p[i],
+                                        rho[i], dt)
+            eps_p[i] += d_eps_p
+            w_p[i] += w
 
 
 _STATE_KINDS = (("v", "vector"), ("rho", "scalar"), ("p", "scalar"), ("c", "scalar"), ("tau", "deviator"))
@@ -266,7 +267,7 @@ class ArtificialViscosityStepper(Stepper):
         self._rates(st, pairs, rows)
         advance(n, 0.5 * dt, s0, st.v, self.rates, self.dtau_dt, st)
         # ... and the step ends at twice the half step.
-        extrapolate_and_yield(n, s0, st, self.h_max, self.mt)
+        extrapolate_and_yield(n, s0, st, self.h_max, self.mt, dt)
         update_pressure(n, st, self.mt)
         t0 = self.times.add("avsph", t0)
         self._finish(dt, t0)

@@ -13,7 +13,6 @@ geometry (dW/dr, n_ij) comes from the neighbour search, or from the predicted po
 of eq (29) when the deviatoric kernel differs.
 """
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -23,8 +22,8 @@ from gsph_cli.core.hydro import velocity_gradient
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
 from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.axisymmetric import hoop_strain_rate, hoop_stress_acceleration, radius_of
-from gsph_cli.physics.strength import (deviatoric_stress_rate, flow_stress, radial_return, return_with_work,
-                                       stress_update)
+from gsph_cli.physics.plasticity import plastic_return
+from gsph_cli.physics.strength import deviatoric_stress_rate, stress_update
 
 
 class StressWork(NamedTuple):
@@ -121,8 +120,9 @@ def half_step_stress(n, grad_v, st, mt, dt, rz, tau_half):
     tau = st.tau
     radius = st.radius
     shear_modulus = mt.shear_modulus
-    yield_stress = mt.yield_stress
-    hardening = mt.hardening
+    w_p = st.w_p
+    strength = mt.strength
+    strength_par = mt.strength_par
     d = grad_v.shape[1]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         L = np.zeros((3, 3))
@@ -140,7 +140,7 @@ def half_step_stress(n, grad_v, st, mt, dt, rz, tau_half):
                     L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, 0.5 * dt, tau_half[i])
-                trial_return(tau_half[i], yield_stress[k], hardening[k], G, eps_p[i])
+                trial_return(tau_half[i], strength[k], strength_par[k], G, eps_p[i], w_p[i], 0.5 * dt)
             else:
                 for a in range(3):
                     for b in range(3):
@@ -148,25 +148,27 @@ def half_step_stress(n, grad_v, st, mt, dt, rz, tau_half):
 
 
 @njit(cache=True, inline="always")
-def trial_return(tau, yield_stress0, hardening, G, eps_p):
-    """Radial return of a predicted stress onto the current yield surface, eps_p unchanged."""
-    y = flow_stress(yield_stress0, hardening, eps_p)
-    if y < math.inf:
-        radial_return(tau, y, G, hardening)
+def trial_return(tau, strength, strength_par, G, eps_p, w_p, dt):
+    """Return of a predicted stress onto the current yield surface (the strength kind's return
+    map over the prediction's interval dt), eps_p and w_p unchanged (the work is not booked:
+    rho = 1)."""
+    plastic_return(strength, strength_par, G, tau, eps_p, w_p, 1.0, dt)
 
 
 @njit(cache=True, parallel=True)
-def return_predictor(n, st, mt, tau_half):
-    """trial_return of every particle's predicted stress (the kernel-switch path of "hancock")."""
+def return_predictor(n, st, mt, dt, tau_half):
+    """trial_return of every particle's stress predicted over dt (the kernel-switch path of
+    "hancock")."""
     mat = st.mat
     eps_p = st.eps_p
+    w_p = st.w_p
     shear_modulus = mt.shear_modulus
-    yield_stress = mt.yield_stress
-    hardening = mt.hardening
+    strength = mt.strength
+    strength_par = mt.strength_par
     for i in prange(n):
         k = mat[i]
         if shear_modulus[k] > 0.0:
-            trial_return(tau_half[i], yield_stress[k], hardening[k], shear_modulus[k], eps_p[i])
+            trial_return(tau_half[i], strength[k], strength_par[k], shear_modulus[k], eps_p[i], w_p[i], dt)
 
 
 @njit(cache=True, parallel=True)
@@ -293,10 +295,11 @@ def deviatoric_work(i, v_half, vol, first, count, nbr, geo, tau):
 def work_and_stress_corrector(n, st, pr, mt, sw, dt, tau_spin, rz):
     """Two gathers over the same list, in one parallel region: e^{n+1} = e~ + dt de'/dt with
     the work of tau~ (eqs 33, 34); and tau^{n+1} = tau^n + dt tau_dot(tau_spin, L(v_tc)) with
-    the time-centred velocity, then the von Mises radial return onto Y = Y0 + H eps_p
-    (section 6.2, after eq 34). tau_spin, the stress of the Jaumann terms, is tau^n itself (the
-    paper) or the half-step stress (time-centred, "hancock"). The work reads tau~ only, so tau is
-    updated in place. w_p accumulates the plastic work of the returns (return_with_work), w_dev
+    the time-centred velocity, then the return onto the yield surface of the material's
+    strength kind (section 6.2, after eq 34: von Mises onto Y = Y0 + H eps_p). tau_spin, the
+    stress of the Jaumann terms, is tau^n itself (the paper) or the half-step stress
+    (time-centred, "hancock"). The work reads tau~ only, so tau is updated in place. w_p
+    accumulates the plastic work of the returns (the strength kind's return map), w_dev
     the work put into e here (the energy budget's split by stage). In rz
     the work sums the r-weighted tau_w over rho_w and adds the hoop work -hoop v_r, and L has
     L_tt = v_r / r; planar runs pass tau_w = tau_new, rho_w = rho and zero hoop."""
@@ -315,8 +318,8 @@ def work_and_stress_corrector(n, st, pr, mt, sw, dt, tau_spin, rz):
     w_p = st.w_p
     w_dev = st.w_dev
     shear_modulus = mt.shear_modulus
-    yield_stress = mt.yield_stress
-    hardening = mt.hardening
+    strength = mt.strength
+    strength_par = mt.strength_par
     first = pr.first
     count = pr.count
     nbr = pr.nbr
@@ -339,8 +342,6 @@ def work_and_stress_corrector(n, st, pr, mt, sw, dt, tau_spin, rz):
                     L[2, 2] = hoop_strain_rate(v_tc[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau_spin[i], G, eps_dot, omega, tau_dot)
                 stress_update(tau[i], tau_dot, dt, tau[i])
-                y = flow_stress(yield_stress[k], hardening[k], eps_p[i])
-                if y < math.inf:
-                    d_eps_p, w = return_with_work(tau[i], y, G, hardening[k], rho[i])
-                    eps_p[i] += d_eps_p
-                    w_p[i] += w
+                d_eps_p, w = plastic_return(strength[k], strength_par[k], G, tau[i], eps_p[i], w_p[i], rho[i], dt)
+                eps_p[i] += d_eps_p
+                w_p[i] += w

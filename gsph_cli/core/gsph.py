@@ -154,7 +154,7 @@ class GodunovStepper(Stepper):
             pair_geometry(n, x_dev, st.h, s.deviatoric_kernel, pairs)  # eq (30)
             if s.half_step:
                 stress_predictor(n, st, pairs, mt, 0.5 * dt, self.rz, tau_new)
-                return_predictor(n, st, mt, tau_new)
+                return_predictor(n, st, mt, 0.5 * dt, tau_new)
         if not s.half_step:
             stress_predictor(n, st, pairs, mt, dt, self.rz, tau_new)
         self._refresh(tau_new, "deviator")
