@@ -9,6 +9,7 @@ from gsph_cli.case import build_case
 from gsph_cli.cli import main
 from gsph_cli.core.density import summation_density
 from gsph_cli.core.neighbours import NeighbourSearch
+from gsph_cli.core.state import State
 from gsph_cli.deck import DeckError, load_deck
 from gsph_cli.physics.kernels import GAUSSIAN, M4, support_radius
 from gsph_cli.runner.simulation import Simulation
@@ -19,10 +20,12 @@ def _summed(x, h, m, kernel, rows=None):
     """rho of eq (D1) for the first `rows` rows of x (all by default), every row a candidate."""
     rows = x.shape[0] if rows is None else rows
     search = NeighbourSearch(x.shape[1], support_radius(kernel), kernel)
-    first, count, nbr, geo = search.build(x, h, rows)
-    rho = np.zeros(x.shape[0])
-    summation_density(rows, m, h, np.zeros(x.shape[0], dtype=np.int32), np.array([True]), kernel, first, count,
-                      nbr, geo, rho)
+    pairs = search.build(x, h, rows)
+    n = x.shape[0]
+    rho, z = np.zeros(n), np.zeros(n)
+    st = State(x, np.zeros_like(x), rho, z, z, m, h, np.zeros(n, dtype=np.int32), np.zeros((n, 3, 3)), z, z[:1],
+               z, z, z, z)
+    summation_density(rows, st, pairs, np.array([True]), kernel)
     return rho[:rows]
 
 

@@ -53,10 +53,19 @@ def summed_materials(eos: np.ndarray, density: int) -> np.ndarray:
 
 
 @njit(cache=True, parallel=True)
-def summation_density(n, m, h, mat, summed, kernel, first, count, nbr, geo, rho):
+def summation_density(n, st, pairs, summed, kernel):
     """rho_i = m_i sum_j W(r_ij, h_ij), self included, eq (D1), for the particles of a summed
     material; the others keep their rho."""
-    d = geo.shape[1] - 2  # geo holds dW/dr, r and n_ij
+    # Groups unpacked before the parallel loop (core.state: writes through a group are lost).
+    m = st.m
+    h = st.h
+    mat = st.mat
+    rho = st.rho
+    first = pairs.first
+    count = pairs.count
+    nbr = pairs.nbr
+    geo = pairs.geo
+    d = st.x.shape[1]
     for i in prange(n):
         if not summed[mat[i]]:
             continue
@@ -68,10 +77,14 @@ def summation_density(n, m, h, mat, summed, kernel, first, count, nbr, geo, rho)
 
 
 @njit(cache=True, parallel=True)
-def volume_smoothing_length(n, d, m, rho, mat, summed, eta, h_max, h):
+def volume_smoothing_length(n, st, summed, eta, h_max):
     """h_i = eta (m_i / rho_i)^(1/d), eq (D2), capped at h_max_i, for the particles of a summed
     material (the others keep the h of eq (36))."""
-    d_inv = 1.0 / d
+    m = st.m
+    rho = st.rho
+    mat = st.mat
+    h = st.h
+    d_inv = 1.0 / st.x.shape[1]
     for i in prange(n):
         if summed[mat[i]]:
             h[i] = min(eta * (m[i] / rho[i]) ** d_inv, h_max[i])

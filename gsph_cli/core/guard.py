@@ -62,10 +62,18 @@ def _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
 
 
 @njit(cache=True, parallel=True)
-def scan_particles(n, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi):
-    """(check, particle) of the first failing particle in particle order, or (OK, -1).
-
-    domain_lo/hi: the declared domain, or empty arrays when there is none."""
+def scan_particles(n, st, mt, domain_lo, domain_hi):
+    """(check, particle) of the first failing particle of the State st in particle order, or
+    (OK, -1). domain_lo/hi: the declared domain, or empty arrays when there is none."""
+    x = st.x
+    v = st.v
+    rho = st.rho
+    e = st.e
+    h = st.h
+    p = st.p
+    tau = st.tau
+    mat = st.mat
+    mat_eos = mt.eos
     first = n
     for i in prange(n):
         if _check(i, x, v, rho, e, h, p, tau, mat, mat_eos, domain_lo, domain_hi) != OK:

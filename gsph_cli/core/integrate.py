@@ -1,12 +1,26 @@
 """Per-particle updates of one time step: eqs (28), (29), (34), (35), (36) and the CFL step."""
 
 import math
+from typing import NamedTuple
 
+import numpy as np
 from numba import njit, prange
 
+from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.axisymmetric import hoop_density_rate
 from gsph_cli.physics.eos import eos_pressure, eos_sound_speed
 from gsph_cli.physics.strength import longitudinal_wave_speed
+
+
+class Rates(NamedTuple):
+    """The rates of a step and v^n, per real particle; the rate limit of the next step's dt
+    (timestep.rate_time_step) reads the last step's."""
+
+    acc: np.ndarray  # (n, d)
+    drho_dt: np.ndarray
+    de_dt: np.ndarray
+    dh_dt: np.ndarray
+    v_old: np.ndarray  # (n, d): v^n
 
 
 @njit(cache=True, inline="always")
@@ -21,12 +35,42 @@ def cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl):
 
 
 @njit(cache=True, parallel=True)
-def cfl_time_step(n, h, c, v, rho, mat, shear_modulus, cfl):
-    """dt = min_i cfl_limit(i): the CFL step."""
-    dt = math.inf
-    for i in prange(n):
-        dt = min(dt, cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl))
-    return dt
+def cfl_time_step(n, st, mt, cfl):
+    """(dt, i): dt = min_i cfl_limit(i), the CFL step, and the first particle that sets it
+    (-1 if none has a signal speed)."""
+    h = st.h
+    c = st.c
+    v = st.v
+    rho = st.rho
+    mat = st.mat
+    shear_modulus = mt.shear_modulus
+    blocks = (n + BLOCK - 1) // BLOCK
+    best = np.full(blocks, math.inf)
+    who = np.full(blocks, -1)
+    for blk in prange(blocks):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            limit = cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl)
+            if smaller(limit, best[blk]):
+                best[blk] = limit
+                who[blk] = i
+    return first_minimum(best, who)
+
+
+@njit(cache=True, inline="always")
+def smaller(a, b):
+    """a replaces the running minimum b: a < b, or a is NaN (a NaN bound wins, so that a
+    spoiled state shows as a NaN step) unless b is NaN already."""
+    return (a < b or a != a) and b == b
+
+
+@njit(cache=True)
+def first_minimum(best, who):
+    """(value, index) of the smallest of the per-block minima, the first block on a tie."""
+    dt, i = math.inf, -1
+    for b in range(best.shape[0]):
+        if smaller(best[b], dt):
+            dt, i = best[b], who[b]
+    return dt, i
 
 
 @njit(cache=True, inline="always")
@@ -36,7 +80,7 @@ def smoothing_length_rate(h, rho, drho_dt, d):
 
 
 @njit(cache=True, parallel=True)
-def hydrodynamic_update(n, dt, v, e, rho, h, acc, de_dt, drho_dt, dh_dt, conservative_energy, v_old, rz, radius):
+def hydrodynamic_update(n, dt, st, rates, conservative_energy, rz):
     """v~ = v + dt a, e~ = e + dt de/dt, rho~ = rho + dt drho/dt, eq (28); dh/dt from eq (36)
     at the state n (h itself moves with the positions at the end of the step); v_old keeps
     v^n for the time-centred velocities.
@@ -47,6 +91,16 @@ def hydrodynamic_update(n, dt, v, e, rho, h, acc, de_dt, drho_dt, dh_dt, conserv
 
     In rz, h follows the planar (meridian-plane) compression: the hoop part of drho/dt is
     taken out (the in-plane spacing does not feel it)."""
+    v = st.v
+    e = st.e
+    rho = st.rho
+    h = st.h
+    radius = st.radius
+    acc = rates.acc
+    de_dt = rates.de_dt
+    drho_dt = rates.drho_dt
+    dh_dt = rates.dh_dt
+    v_old = rates.v_old
     d = v.shape[1]
     for i in prange(n):
         a2 = 0.0
@@ -84,8 +138,20 @@ def eos_update(i, mat, mat_eos, mat_par, rho, e, p, c):
 
 
 @njit(cache=True, parallel=True)
-def end_of_step_update(n, dt, x, v_old, v, h, dh_dt, h_max, mat, mat_eos, mat_par, rho, e, p, c):
+def end_of_step_update(n, dt, st, rates, h_max, mt):
     """Positions and h (eqs 35, 36), then P and c of the new state."""
+    x = st.x
+    v = st.v
+    h = st.h
+    p = st.p
+    c = st.c
+    mat = st.mat
+    rho = st.rho
+    e = st.e
+    v_old = rates.v_old
+    dh_dt = rates.dh_dt
+    mat_eos = mt.eos
+    mat_par = mt.par
     for i in prange(n):
         position_update(i, dt, x, v_old, v, h, dh_dt, h_max)
         eos_update(i, mat, mat_eos, mat_par, rho, e, p, c)
@@ -101,7 +167,14 @@ def predicted_positions(n, dt, x, v, out):
 
 
 @njit(cache=True, parallel=True)
-def update_pressure(n, mat, mat_eos, mat_par, rho, e, p, c):
+def update_pressure(n, st, mt):
     """P and c from each particle's EOS."""
+    mat = st.mat
+    rho = st.rho
+    e = st.e
+    p = st.p
+    c = st.c
+    mat_eos = mt.eos
+    mat_par = mt.par
     for i in prange(n):
         eos_update(i, mat, mat_eos, mat_par, rho, e, p, c)
