@@ -34,6 +34,10 @@ CASES = {
     "avsph_shear": ("shear_avsph_11.toml", [], 20),
     "shear_o2": ("shear_gsph_o2.toml", [], 20),
     "impact": ("impact_gsph.toml", ["bodies.*.spacing=0.5e-3"], 30),
+    "toro2_summation": ("stability/toro2.toml", ["bodies.*.spacing=0.02"], 40),
+    "sedov_summation": ("stability/sedov_2d.toml", ["bodies.*.spacing=0.05"], 20),
+    "copper_rz_jc": ("taylor_bar_copper_rz_jc.toml", ["bodies.*.spacing=0.4e-3"], 30),
+    "impact_tillotson": ("impact_gsph_tillotson.toml", ["bodies.*.spacing=0.5e-3"], 30),
 }
 
 
