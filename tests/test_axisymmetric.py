@@ -100,7 +100,8 @@ max = 0.002
 J1_ZERO = 3.8317059702075125  # first zero of J1
 
 
-def test_radial_mode_of_an_elastic_rod_in_a_rigid_sleeve():
+@pytest.mark.parametrize("kind", ["gsph", "avsph"])
+def test_radial_mode_of_an_elastic_rod_in_a_rigid_sleeve(kind):
     """u_r = J1(k r) sin(w t) with J1(k R) = 0 (u_r = 0 at the sleeve, a frictionless wall
     normal to r): w = c_L k, c_L^2 = c0^2 + 4G / (3 rho0). The measured period is the exact one
     times the 2D lattice factor of M4 at h = 1.2 dx (0.9908) within 0.5%; without the hoop
@@ -108,7 +109,7 @@ def test_radial_mode_of_an_elastic_rod_in_a_rigid_sleeve():
     import tempfile
     from pathlib import Path
     with tempfile.TemporaryDirectory() as tmp:
-        case = _case(Path(tmp), IRON_TUBE)
+        case = _case(Path(tmp), IRON_TUBE, [f"scheme.kind={kind}"])
     p = case.initial_particles()
     k = J1_ZERO / 0.01
     p.v[:, 0] = np.array([_bessel_j1(k * r) for r in p.x[:, 0]])
@@ -130,13 +131,14 @@ def test_radial_mode_of_an_elastic_rod_in_a_rigid_sleeve():
     assert measured == pytest.approx(period / 0.9908, rel=5e-3)
 
 
-def test_uniform_pressure_at_rest_stays_at_rest(tmp_path):
+@pytest.mark.parametrize("kind", ["gsph", "avsph"])
+def test_uniform_pressure_at_rest_stays_at_rest(tmp_path, kind):
     """A strengthless cylinder at 1 GPa in a rigid sleeve, periodic in z: nothing should move.
     The hoop force P / (rho r) and the r-weighted planar force cancel (to the lattice's gradient
     factor), on the axis too."""
     text = IRON_TUBE.replace('strength = { kind = "elastic", shear_modulus = 80e9 }', "") \
         .replace("spacing = 0.0005", "spacing = 0.0005\npressure = 1e9")
-    case = _case(tmp_path, text)
+    case = _case(tmp_path, text, [f"scheme.kind={kind}"])
     p = case.initial_particles()
     stepper = case.stepper(p, reorder=False)
     stepper.refresh_eos()
@@ -216,11 +218,11 @@ def test_collision_on_the_axis_leaves_a_small_residual(tmp_path, integration):
 
 BAD_RZ = [
     ("case.dimension=3", "case.geometry: rz needs case.dimension = 2"),
-    ("scheme.kind=avsph", "scheme.kind: rz runs GSPH only"),
     ("bodies.0.shape={kind=\"box\", min=[-0.001, 0.0], max=[0.01, 0.002]}", "bodies.0.shape.min: rz: a body lies at r < 0"),
     ("bodies.0.shape={kind=\"sphere\", centre=[0.001, 0.0], radius=0.002}", "bodies.0.shape.centre: rz: the disc reaches r < 0"),
     ("walls.0.normal=[-1.0, 1.0]", "walls.0.normal: rz: a wall must be normal to z or to r"),
     ("periodic.0.axis=0", "periodic.0.axis: rz: r cannot be periodic"),
+    ("scheme.kind=avsph", None),  # AVSPH runs in rz
     ("bodies.0.shape={kind=\"sphere\", centre=[0.0, 0.001], radius=0.002}",
      None),  # a ball centred on the axis is fine (cubic by default)
 ]

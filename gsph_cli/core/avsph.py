@@ -25,6 +25,40 @@ GSPH's continuity.) Monaghan's viscosity
 (bars: pair means), and the integrator its users use: the predictor-corrector of
 Monaghan (1989), second order in time, two evaluations of the rates per step, on
 the neighbour lists of the step's start.
+
+Axisymmetric (r, z), case.geometry = "rz" (physics.axisymmetric; the decomposition of
+Petschek & Libersky 1993 and Omang, Boerve & Trulsen 2006): masses are per radian,
+m = rho r A, the planar sums run over the planar density eta = rho r (Brookshaw's planar-
+density SPH), and the cylindrical divergence of the stress is the planar one of r sigma
+over rho r, less the hoop stress along r. The symmetric form is the one with the pair's
+product eta_i eta_j, m_j (r_i sigma_i + r_j sigma_j) / (eta_i eta_j) = A_j (r_i sigma_i +
+r_j sigma_j) / eta_i, so that its planar sum is of r sigma, a field linear and odd across
+the axis (the mirror): the form with r sigma / eta^2 per particle sums sigma sign(r) / rho,
+which jumps at the axis (measured: tau off by 20% on the first ring under a uniform radial
+strain rate). With A_j = m_j / (rho_j r_j) the planar area, sigma_tt = tau_tt - P the hoop
+stress and rbar_ij the pair's mean |r|:
+
+    drho_i/dt = rho_i sum_j A_j v_ij . grad_i W_ij - rho_i v_r,i / r_i
+    dv_i/dt   = sum_j m_j [(r_i sigma_i + r_j sigma_j) / (eta_i eta_j) - Pi_ij rbar_ij / (r_i r_j) I]
+                    . grad_i W_ij - sigma_tt,i / (rho_i r_i) e_r
+    de_i/dt   = -sum_j m_j v_ij . [r_i sigma_i / (eta_i eta_j) - Pi_ij rbar_ij / (2 r_i r_j) I] . grad_i W_ij
+                + sigma_tt,i v_r,i / (rho_i r_i)
+
+(r signed in r sigma: a ghost across the axis carries -r, as GSPH's r_weighted). The pair
+force is antisymmetric and the energy equation is its work, and the hoop work balances the
+hoop force's power particle by particle: z-momentum and total energy are conserved semi-
+discretely to round-off away from the axis (in a step, energy to the predictor-corrector's
+O(dt^2), as in planar runs). Unlike the planar form, the pair work is (sigma_i / rho_i) : L
+of the continuity's own sum, so without viscosity de/dt = (P / rho^2) drho/dt + tau : eps_dot
+/ rho particle by particle at any density. The viscous pressure rho_i rho_j Pi_ij takes the
+positive weight rbar_ij (physics.axisymmetric.pair_dissipation_radius, as GSPH's dissipation),
+so a pair with a ghost across the axis heats; such pairs have no real partner, so near the
+axis z-momentum and energy are kept only to the mirror's residual. Pi is a pair quantity and
+has no hoop counterpart: a uniform compression, where Pi is uniform and non-zero, feels its
+r-weighted pair force along r. The Jaumann rate takes L_tt = v_r / r (the hoop strain rate)
+and evolves tau_tt; the return is the material's, on the full 3x3 deviator. h follows the
+planar density (h eta^(1/d) constant): the hoop compression does not close the meridian-
+plane spacing.
 """
 
 import time
@@ -33,12 +67,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.deviatoric import volumes
 from gsph_cli.core.hydro import velocity_gradient
 from gsph_cli.core.integrate import update_pressure
 from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, pair_geometry
 from gsph_cli.core.state import BLOCK
 from gsph_cli.core.stepper import Stepper
+from gsph_cli.physics.axisymmetric import (hoop_density_rate, hoop_pressure_acceleration, hoop_strain_rate,
+                                           hoop_stress_acceleration, pair_dissipation_radius, planar_density,
+                                           radius_of)
 from gsph_cli.physics.plasticity import plastic_return
 from gsph_cli.physics.strength import deviatoric_stress_rate
 
@@ -63,9 +99,11 @@ def monaghan_viscosity(v_dot_x, r, h_ij, c_ij, rho_ij, alpha, beta):
 
 
 @njit(cache=True, parallel=True)
-def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
+def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt, rz):
     """Continuity (eq 10), the SPH momentum and energy equations with Monaghan's viscosity,
-    and the Jaumann stress rate (eq 31) from the SPH velocity gradient (eq 21)."""
+    and the Jaumann stress rate (eq 31) from the SPH velocity gradient (eq 21); in rz with the
+    r-weights and hoop terms of the module docstring (vol: the planar areas)."""
+    x = st.x
     v = st.v
     rho = st.rho
     p = st.p
@@ -74,6 +112,7 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
     h = st.h
     tau = st.tau
     vol = st.vol
+    radius = st.radius
     mat = st.mat
     first = pr.first
     count = pr.count
@@ -89,7 +128,8 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
         eps = np.zeros((3, 3))
         omega = np.zeros((3, 3))
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-            si = 1.0 / (rho[i] * rho[i])
+            si = 1.0 / (rho[i] * rho[i])  # the weight of sigma_i in the pair force; rz: per pair
+            eta_i = planar_density(rho[i], radius[i]) if rz else rho[i]
             div = 0.0
             work = 0.0
             a0 = a1 = a2 = 0.0
@@ -113,6 +153,11 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
                 sj = 1.0 / (rho[j] * rho[j])
                 pi = monaghan_viscosity(vx, r, 0.5 * (h[i] + h[j]), 0.5 * (c[i] + c[j]), 0.5 * (rho[i] + rho[j]),
                                         alpha, beta)
+                if rz:  # r_i / (eta_i eta_j), r_j / (eta_i eta_j), and Pi rbar_ij / (r_i r_j)
+                    f = 1.0 / (eta_i * planar_density(rho[j], radius[j]))
+                    si = x[i, 0] * f
+                    sj = x[j, 0] * f
+                    pi *= pair_dissipation_radius(radius[i], radius[j]) / (radius[i] * radius[j])
                 iso = p[i] * si + p[j] * sj + pi
                 f0, f1, f2 = -iso * g0, -iso * g1, -iso * g2  # S_ij . grad_i W_ij, S = sigma/rho^2 - Pi I
                 own = -(p[i] * si + 0.5 * pi) * vg  # v_ij . (sigma_i/rho_i^2 - Pi/2 I) . grad_i W_ij
@@ -136,15 +181,24 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt):
                 a2 += m[j] * f2
                 work += m[j] * own
             drho_dt[i] = rho[i] * div
+            de_dt[i] = -work
+            if rz:  # the hoop terms: -rho v_r / r, -sigma_tt / (rho r) along r and its work
+                a_hoop = hoop_pressure_acceleration(p[i], rho[i], radius[i])
+                if strength:
+                    a_hoop += hoop_stress_acceleration(tau[i, 2, 2], rho[i], radius[i])
+                a0 += a_hoop
+                drho_dt[i] += hoop_density_rate(rho[i], v[i, 0], radius[i])
+                de_dt[i] -= a_hoop * v[i, 0]
             acc[i, 0] = a0
             if d > 1:
                 acc[i, 1] = a1
             if d > 2:
                 acc[i, 2] = a2
-            de_dt[i] = -work
             G = shear_modulus[mat[i]]
             if strength and G > 0.0:
                 velocity_gradient(i, v, vol, first, count, nbr, geo, L)
+                if rz:
+                    L[2, 2] = hoop_strain_rate(v[i, 0], radius[i])
                 deviatoric_stress_rate(L, tau[i], G, eps, omega, dtau_dt[i])
             else:
                 for q in range(3):
@@ -181,11 +235,18 @@ def advance(n, dt, s0, dx, rates, dtau, st):
                 tau[i, q, s] = tau0[i, q, s] + dt * dtau[i, q, s]
 
 
+@njit(cache=True, inline="always")
+def smoothing_density(rho, x, h, rz):
+    """The density h follows (h rho^(1/d) constant, the integral of eq 36): rho, or in rz the
+    planar density rho r (the meridian-plane spacing)."""
+    return planar_density(rho, radius_of(x[0], h)) if rz else rho
+
+
 @njit(cache=True, parallel=True)
-def extrapolate_and_yield(n, s0, st, h_max, mt, dt):
+def extrapolate_and_yield(n, s0, st, h_max, mt, dt, rz):
     """End of the predictor-corrector step: state^{n+1} = 2 state^{n+1/2} - state^n; h follows
-    the density (h rho^(1/d) constant, the integral of eq 36), capped; the return of the
-    material's strength kind over the step dt."""
+    the density (smoothing_density), capped; the return of the material's strength kind over
+    the step dt."""
     x = st.x
     v = st.v
     rho = st.rho
@@ -209,7 +270,8 @@ def extrapolate_and_yield(n, s0, st, h_max, mt, dt):
             x[i, q] = 2.0 * x[i, q] - x0[i, q]
             v[i, q] = 2.0 * v[i, q] - v0[i, q]
         rho_new = 2.0 * rho[i] - rho0[i]
-        h[i] = min(h[i] * (rho0[i] / rho_new) ** (1.0 / d), h_max[i])
+        eta0 = smoothing_density(rho0[i], x0[i], h[i], rz)
+        h[i] = min(h[i] * (eta0 / smoothing_density(rho_new, x[i], h[i], rz)) ** (1.0 / d), h_max[i])
         rho[i] = rho_new
         e[i] = 2.0 * e[i] - e0[i]
         for q in range(3):
@@ -242,8 +304,9 @@ class ArtificialViscosityStepper(Stepper):
         self.dtau_dt = np.zeros((n, 3, 3))
 
     def _rates(self, st, pairs, rows) -> None:
-        volumes(rows, st.m, st.rho, st.vol)
-        avsph_rates(self.p.n, st, pairs, self.mt, self.alpha, self.beta, self.strength, self.rates, self.dtau_dt)
+        self._volumes(st, rows)
+        avsph_rates(self.p.n, st, pairs, self.mt, self.alpha, self.beta, self.strength, self.rates, self.dtau_dt,
+                    self.rz)
 
     def _refresh_state(self) -> None:
         for name, kind in _STATE_KINDS:
@@ -267,7 +330,7 @@ class ArtificialViscosityStepper(Stepper):
         self._rates(st, pairs, rows)
         advance(n, 0.5 * dt, s0, st.v, self.rates, self.dtau_dt, st)
         # ... and the step ends at twice the half step.
-        extrapolate_and_yield(n, s0, st, self.h_max, self.mt, dt)
+        extrapolate_and_yield(n, s0, st, self.h_max, self.mt, dt, self.rz)
         update_pressure(n, st, self.mt)
         t0 = self.times.add("avsph", t0)
         self._finish(dt, t0)

@@ -12,9 +12,9 @@ import time
 import numpy as np
 
 from gsph_cli.core.density import summation_density, summed_materials, volume_smoothing_length
-from gsph_cli.core.deviatoric import (StressWork, areas, deviator_divergence, deviatoric_acceleration,
+from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
-                                      stress_predictor, volumes, work_and_stress_corrector)
+                                      stress_predictor, work_and_stress_corrector)
 from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
                                  pair_riemann, sph_gradients)
 from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
@@ -92,13 +92,6 @@ class GodunovStepper(Stepper):
         self.refresh_eos()
         for a in (st.rho, st.p, st.c):
             self._refresh(a)
-
-    def _volumes(self, st: State, rows: int) -> None:
-        """V_j of the sums: m / rho, or in rz the planar area m / (rho r) (and the radii)."""
-        if self.rz:
-            areas(rows, st.m, st.rho, st.x, st.h, st.radius, st.vol)
-        else:
-            volumes(rows, st.m, st.rho, st.vol)
 
     def _refresh_group(self, group, kinds) -> None:
         for a, kind in zip(group, kinds):

@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gsph_cli.core.density import DENSITY_CONTINUITY
+from gsph_cli.core.deviatoric import areas, volumes
 from gsph_cli.core.fields import EXTENDED
 from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.guard import scan_particles
@@ -169,6 +170,13 @@ class Stepper:
         self.h_max = p.h0 * self.scheme.h_max_factor
 
     # -- pieces of a step ------------------------------------------------------------
+
+    def _volumes(self, st: State, rows: int) -> None:
+        """V_j of the sums: m / rho, or in rz the planar area m / (rho r) (and the radii)."""
+        if self.rz:
+            areas(rows, st.m, st.rho, st.x, st.h, st.radius, st.vol)
+        else:
+            volumes(rows, st.m, st.rho, st.vol)
 
     def _refresh(self, field: np.ndarray, kind: str = "scalar") -> None:
         """Ghost rows of `field` from their sources after the real rows changed."""

@@ -357,7 +357,7 @@ def _check_monitor(deck: dict, r: _Resolver) -> None:
 
 
 def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
-    """rz: the meridian plane of a 2D GSPH run; bodies at r >= 0, walls normal to z or r, no
+    """rz: the meridian plane of a 2D run (GSPH or AVSPH); bodies at r >= 0, walls normal to z or r, no
     periodic r."""
     if deck["case"]["dimension"] != 2:
         r.fail(("case", "geometry"), f"rz needs case.dimension = 2 (r, z), got dimension {deck['case']['dimension']}")
@@ -365,9 +365,6 @@ def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
     if deck["scheme"]["density"] == "summation":
         r.fail(("scheme", "density"), 'rz: the summation density is for planar runs (masses are per radian), use '
                                       '"continuity", got "summation"')
-    if deck["scheme"]["kind"] != "gsph":
-        r.fail(("scheme", "kind"), f"rz runs GSPH only (AVSPH in rz is not implemented), got "
-                                   f"{show(deck['scheme']['kind'])}")
     for b, body in enumerate(deck["bodies"]):
         shape = body["shape"]
         if shape["kind"] == "box" and len(shape["min"]) == 2 and shape["min"][0] < 0.0:

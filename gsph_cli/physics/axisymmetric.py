@@ -57,6 +57,13 @@ def hoop_stress_acceleration(tau_tt, rho, radius):
 
 
 @njit(cache=True, inline="always")
+def planar_density(rho, radius):
+    """eta = rho r, the density of the meridian plane (a particle's mass per radian over its
+    planar area)."""
+    return rho * radius
+
+
+@njit(cache=True, inline="always")
 def pair_radius(r_i, r_j):
     """The r-weight of a pair's pressure: the mean of the two signed radii (odd across the
     axis, as r P is)."""
