@@ -49,11 +49,13 @@ def test_homologous_expansion_and_compression(tmp_path, rate, overrides):
     assert np.abs(p.v[inner, 0] / v_exact - 1.0).max() < 1e-6
 
 
-def _off_axis_collision(tmp_path):
-    """The two iron rings of test_axisymmetric (r >= 3 mm, far from the axis) hitting along z,
-    with AVSPH: (case, particles, stepper)."""
+def _collision(tmp_path, on_axis=False):
+    """test_axisymmetric's two elastic-plastic iron bodies hitting along z, with AVSPH: two rings
+    (r >= 3 mm, far from the axis), or on the axis a cylinder and a ball: (case, particles,
+    stepper)."""
     text = COLLISION
-    for key, value in zip(("R0", "R1", "RC", "RS"), ("3e-3", "5e-3", "4e-3", "0.9e-3")):
+    values = ("0.0", "2e-3", "0.0", "1.5e-3") if on_axis else ("3e-3", "5e-3", "4e-3", "0.9e-3")
+    for key, value in zip(("R0", "R1", "RC", "RS"), values):
         text = text.replace(key, value)
     case = _case(tmp_path, text, AVSPH)
     p = case.initial_particles()
@@ -67,7 +69,7 @@ def test_rates_conserve_z_momentum_and_energy_to_round_off(tmp_path):
     is the force's, the hoop work the hoop force's), with pressure, deviator and viscosity all
     active (a state taken mid-impact, with a random velocity and deviator added). A wrong r-weight in the energy,
     or the hoop work left out, breaks the balance by order one."""
-    case, p, stepper = _off_axis_collision(tmp_path)
+    case, p, stepper = _collision(tmp_path)
     for _ in range(60):
         stepper.step(2e-8)
     rng = np.random.default_rng(1)
@@ -93,7 +95,7 @@ def test_steps_conserve_z_momentum_to_round_off_and_energy_to_second_order(tmp_p
     1.7e-5 at 5e-9 (3.7x)."""
     drift = []
     for dt, steps in ((1e-8, 120), (5e-9, 240)):
-        case, p, stepper = _off_axis_collision(tmp_path)
+        case, p, stepper = _collision(tmp_path)
         start = Totals.of(p)
         scale = float(np.sum(p.m * np.abs(p.v[:, 1])))
         for _ in range(steps):
@@ -103,6 +105,23 @@ def test_steps_conserve_z_momentum_to_round_off_and_energy_to_second_order(tmp_p
         assert abs(end.momentum[1] - start.momentum[1]) < 1e-12 * scale
         drift.append(abs(end.energy - start.energy) / start.energy)
     assert drift[0] < 1e-4 and drift[1] < drift[0] / 3.0
+
+
+def test_on_the_axis_z_momentum_and_energy_leave_the_mirror_residual(tmp_path):
+    """The cylinder and ball hitting on the axis: pairs with the axis's ghosts have no real
+    partner (the odd r-weight of r sigma), so z-momentum and energy are not conserved to
+    round-off; measured 5.7e-4 of the z-momentum and 1.9e-3 of the energy (GSPH: 4.8e-4 to
+    7.8e-4 and 1.5e-3 to 1.8e-3), and it does not shrink with dt (5.3e-4, 1.6e-3 at dt / 2).
+    Pinned so that it cannot grow unseen."""
+    case, p, stepper = _collision(tmp_path, on_axis=True)
+    start = Totals.of(p)
+    scale = float(np.sum(p.m * np.abs(p.v[:, 1])))
+    for _ in range(120):
+        stepper.step(1e-8)
+    end = Totals.of(p)
+    assert p.eps_p.max() > 0.1
+    assert abs(end.momentum[1] - start.momentum[1]) < 2e-3 * scale
+    assert abs(end.energy - start.energy) < 3e-3 * start.energy
 
 
 IRON_CYLINDER = """
@@ -179,3 +198,29 @@ def test_copper_taylor_bar_runs_and_conserves_energy():
     face = p.x[:, 1] < 1e-3
     assert p.x[face, 0].max() > 1.1 * 3.2e-3
     assert abs(Totals.of(p).energy - start.energy) < 1e-2 * start.energy
+
+
+def test_energy_equation_is_the_first_law_of_the_continuity_at_any_density(tmp_path):
+    """No viscosity, no strength: the rz pair work is (P_i / rho_i) times the continuity's own
+    planar divergence, and the hoop work P v_r / (rho r) that of its hoop term, so de_i/dt =
+    (P_i / rho_i^2) drho_i/dt particle by particle, also where the densities differ (the two
+    rings with random velocities and densities, +-5%). The planar form does not have this
+    (test_avsph)."""
+    text = COLLISION.replace('strength = { kind = "von_mises", shear_modulus = 80e9, yield_stress = 0.6e9, '
+                             'hardening = 1e9 }', "")
+    for key, value in zip(("R0", "R1", "RC", "RS"), ("3e-3", "5e-3", "4e-3", "0.9e-3")):
+        text = text.replace(key, value)
+    case = _case(tmp_path, text, AVSPH + ["scheme.av_alpha=0", "scheme.av_beta=0"])
+    p = case.initial_particles()
+    stepper = case.stepper(p, reorder=False)
+    stepper.refresh_eos()
+    rng = np.random.default_rng(2)
+    p.v[:] += rng.normal(scale=10.0, size=p.v.shape)
+    p.rho[:] *= 1.0 + 0.05 * rng.uniform(-1.0, 1.0, p.n)
+    stepper.refresh_eos()
+    st = stepper.state()
+    rows, pairs, _ = stepper._neighbours(0.0)
+    stepper._rates(st, pairs, rows)
+    rhs = p.p / p.rho**2 * stepper.rates.drho_dt
+    assert np.ptp(p.rho) > 0.05 * 7850.0 and np.ptp(p.p) > 1e9 and not stepper.strength
+    np.testing.assert_allclose(stepper.rates.de_dt, rhs, atol=1e-12 * np.max(np.abs(rhs)))
