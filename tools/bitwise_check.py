@@ -38,6 +38,7 @@ CASES = {
     "sedov_summation": ("stability/sedov_2d.toml", ["bodies.*.spacing=0.05"], 20),
     "copper_rz_jc": ("taylor_bar_copper_rz_jc.toml", ["bodies.*.spacing=0.4e-3"], 30),
     "impact_tillotson": ("impact_gsph_tillotson.toml", ["bodies.*.spacing=0.5e-3"], 30),
+    "avsph_copper_rz": ("taylor_bar_copper_rz.toml", ["scheme.kind=avsph", "bodies.*.spacing=0.4e-3"], 30),
 }
 
 
