@@ -37,8 +37,9 @@ def test_homologous_expansion_and_compression(tmp_path, rate, overrides):
     gradient factor (M4, h = 1.2 dx: 0.991 in 2D), on the axis too. The compression runs with
     beta = 0 (alpha's term is c ~ 1e-3 m/s): a uniform compression makes Monaghan's Pi
     uniform and non-zero, and its r-weighted pair force, which has no hoop counterpart (Pi is a
-    pair quantity), pushes along r (measured with beta = 1: 1.4% of the change in rho, 4.6% in
-    v_r), the known inconsistency of a pair viscosity in rz."""
+    pair quantity), pushes along r (measured with beta = 1: 2.7% of the change in rho, 9.2% in
+    v_r; any symmetric pair weight that is r at r_i = r_j leaves Pi rho / (2 r) of it, O(h) as
+    Pi is), the known inconsistency of a pair viscosity in rz."""
     p, exact = _homologous(tmp_path, rate, overrides)
     change = abs(exact / 1000.0 - 1.0)
     inner = p.x[:, 0] < 0.8
