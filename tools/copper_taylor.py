@@ -13,8 +13,8 @@ printed beside them.
 
     python tools/copper_taylor.py [--out out/copper_taylor] [--only rz] [--threads 1]
 
-On one thread of the 2-core development machine: the (r, z) rows take about 30 minutes (most
-of it the 0.1 mm point), each 3D row 5-12 minutes.
+On one thread of the 2-core development machine: the (r, z) GSPH rows take about 30 minutes
+(most of it the 0.1 mm point), the AVSPH rows 12 minutes, each 3D row 5-12 minutes.
 """
 
 import argparse
@@ -49,6 +49,8 @@ RUNS = [
      ["scheme.kind=avsph", "scheme.av_alpha=1", "scheme.av_beta=1", "bodies.*.spacing=0.4e-3"]),
     ("rz AVSPH (1, 1) 0.2 mm", "taylor_bar_copper_rz.toml", ["scheme.kind=avsph", "scheme.av_alpha=1",
                                                             "scheme.av_beta=1"]),
+    ("rz AVSPH (1, 1) 0.1 mm", "taylor_bar_copper_rz.toml",
+     ["scheme.kind=avsph", "scheme.av_alpha=1", "scheme.av_beta=1", "bodies.*.spacing=0.1e-3"]),
     ("3D o1 euler (paper) 0.4 mm", "taylor_bar_copper_3d.toml", []),
     ("3D o2 euler (paper) 0.4 mm", "taylor_bar_copper_3d.toml", ["scheme.reconstruction=2",
                                                                  "scheme.time_integration=euler"]),
