@@ -27,8 +27,12 @@ def energy_parts(p: Particles, shear_modulus: np.ndarray) -> tuple[float, float,
     plastic = float(np.sum(p.m * p.w_p))
     g = shear_modulus[p.mat]
     solid = g > 0.0
-    tt = np.einsum("ijk,ijk->i", p.tau[solid], p.tau[solid])
-    shear = float(np.sum(p.m[solid] * tt / (4.0 * g[solid] * p.rho[solid])))
+    if not solid.any():  # (the sum of nothing: 0.0, without the masked copies)
+        shear = 0.0
+    else:  # all solid: the arrays themselves, the same numbers in the same order as masked copies
+        tau, m, g, rho = (p.tau, p.m, g, p.rho) if solid.all() else (p.tau[solid], p.m[solid], g[solid],
+                                                                       p.rho[solid])
+        shear = float(np.sum(m * np.einsum("ijk,ijk->i", tau, tau) / (4.0 * g * rho)))
     return kinetic, internal, plastic, shear, float(np.sum(p.m * p.w_dev))
 
 
