@@ -29,6 +29,8 @@ its first step of the 2D strength deck; and the issue's targets, checked.
     python tools/bench_core.py            # default sizes, < 10 min on 2 cores
     python tools/bench_core.py --quick    # smoke test: smallest sizes, few steps
     python tools/bench_core.py --threads 1 --rows 2d-o1
+    python tools/bench_core.py --sod --repeat 5   # small runs: warm Sod wall time, per-step costs
+    python tools/bench_core.py --run-loop --repeat 5   # the run loop against the bare stepper
 """
 
 import argparse
@@ -43,6 +45,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 DECK_2D = ROOT / "decks" / "taylor_bar_gsph.toml"
 DECK_3D = ROOT / "decks" / "taylor_bar_copper_3d.toml"
+DECK_SOD = ROOT / "decks" / "sod.toml"
 
 # (key, label, deck, overrides, [(target particles, spacing)])
 # 2D bar: 7.6 mm x 25.4 mm; 3D bar: radius 3.2 mm, length 32.4 mm.
@@ -188,11 +191,29 @@ def run_jit_probe(spec: dict) -> dict:
     return {"import": imported, "compile": compile_s, "to_first_step": to_first_step}
 
 
+def _bare_same_steps(case, dts) -> float:
+    """Seconds the bare stepper takes for the steps a run took (the same dt, the same re-sorts,
+    the CFL vote of each step as the bare rows take it): the run loop's steps at equal work."""
+    from gsph_cli.core.stepper import REORDER_EVERY
+
+    stepper = case.stepper(case.initial_particles())
+    stepper.refresh_eos()
+    t0 = time.perf_counter()
+    for k, dt in enumerate(dts, 1):
+        stepper.stable_dt()
+        stepper.step(dt)
+        if k % REORDER_EVERY == 0:
+            stepper.reorder()
+    return time.perf_counter() - t0
+
+
 def run_through_runner(spec: dict) -> dict:
     """The same problem through the run loop of `gsph run` (Simulation, nothing written): the
     stepper plus the guard's scan, the rollback copy, the history row and the rate bound of
-    every step. The bare-stepper rows cannot see what the loop adds. Three times the steps of
-    a row, since this includes the first step, which sizes the neighbour lists."""
+    every step; then the bare stepper taking the same steps (_bare_same_steps), so that the
+    two differ by the loop's own cost alone (the bare rows stop earlier in the impact, where
+    the lists are shorter). Three times the steps of a row; both include the first step,
+    which sizes the neighbour lists."""
     import numba
 
     from gsph_cli.case import build_case
@@ -206,9 +227,39 @@ def run_through_runner(spec: dict) -> dict:
     probe.refresh_eos()
     t_end = probe.stable_dt() * spec["steps"]
     case = build_case(load_deck(Path(spec["deck"]), [*spec["overrides"], f"case.t_end={t_end!r}"]))
-    result = Simulation(case, None).run()
-    return {"n": result.particles, "steps": result.steps_taken, "wall": result.wall["stepping"],
+    sim = Simulation(case, None)
+    result = sim.run()
+    bare = _bare_same_steps(case, [row[2] for row in sim.history.rows[1:]])
+    return {"n": result.particles, "steps": result.steps_taken, "wall": result.wall["stepping"], "bare_wall": bare,
             "threads": numba.get_num_threads()}
+
+
+def run_sod_probe(spec: dict) -> dict:
+    """A warm small run, decks/sod.toml (800 particles, one thread as `gsph run` chooses below
+    cli.SMALL_RUN): its stepping through the run loop (Simulation, nothing written) and the
+    bare stepper taking the same steps (the same dt, the same reorders), so that the
+    difference is the loop's own per-step cost (guard, rollback copy, history, rate bound,
+    landing); and the bare step of the deck at 50 particles, where the pair work is small:
+    the stepper's own per-step cost (Python and the calls into the jitted stages)."""
+    import numba
+
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import load_deck
+    from gsph_cli.runner.simulation import Simulation
+
+    numba.set_num_threads(spec["threads"] or 1)
+    case = build_case(load_deck(DECK_SOD, []))
+    sim = Simulation(case, None)
+    result = sim.run()
+    dts = [row[2] for row in sim.history.rows[1:]]
+
+    bare_s = _bare_same_steps(case, dts)
+    small_case = build_case(load_deck(DECK_SOD, ["bodies.*.spacing=0.04"]))
+    small = min(_bare_same_steps(small_case, [dts[0] * 16] * 300) for _ in range(3)) / 300
+    steps = result.steps_taken
+    return {"steps": steps, "run_wall": result.wall["stepping"], "bare_wall": bare_s,
+            "loop_us": 1e6 * (result.wall["stepping"] - bare_s) / steps, "step_us": 1e6 * bare_s / steps,
+            "small_step_us": 1e6 * small, "threads": numba.get_num_threads()}
 
 
 def run_ceiling_probe(spec: dict) -> dict:
@@ -256,7 +307,8 @@ def child(argv: list[str]) -> None:
 
     spec = json.loads(argv[0])
     probe = spec.get("probe")
-    run = {"jit": run_jit_probe, "ceiling": run_ceiling_probe, "runner": run_through_runner}.get(probe, run_problem)
+    run = {"jit": run_jit_probe, "ceiling": run_ceiling_probe, "runner": run_through_runner,
+           "sod": run_sod_probe}.get(probe, run_problem)
     out = run(spec)
     print("RESULT " + json.dumps(out), flush=True)
 
@@ -267,12 +319,71 @@ def child(argv: list[str]) -> None:
 def spawn(spec: dict, env=None) -> dict:
     spec = dict(spec, spawned=time.time())
     proc = subprocess.run([sys.executable, __file__, "--child", json.dumps(spec)], capture_output=True,
-                          text=True, env=env, cwd=ROOT)
+                          text=True, env=_this_tree(env), cwd=ROOT)
     for line in proc.stdout.splitlines():
         if line.startswith("RESULT "):
             return json.loads(line[7:])
     sys.stderr.write(proc.stdout + proc.stderr)
     raise SystemExit(f"bench_core: child failed: {spec}")
+
+
+def _this_tree(env=None) -> dict:
+    """The environment with this tree's gsph_cli first on the path (a copy of the repository
+    at another commit benchmarks its own code)."""
+    env = dict(env if env is not None else os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    return env
+
+
+def sod_wall(out: Path) -> float:
+    """Process wall time of a warm `gsph run decks/sod.toml` (start-up, imports, the run, its
+    snapshots and summary), seconds."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "gsph_cli", "run", str(DECK_SOD), "--out", str(out), "--quiet"],
+                   check=True, env=_this_tree(), cwd=ROOT, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def small_runs(repeat: int) -> None:
+    """--sod: the warm Sod run, `repeat` times (the cache warmed first): best and median."""
+    with tempfile.TemporaryDirectory() as tmp:
+        sod_wall(Path(tmp) / "warm")
+        walls, probes = [], []
+        for k in range(repeat):
+            walls.append(sod_wall(Path(tmp) / f"sod{k}"))
+            probes.append(spawn({"probe": "sod", "threads": 0}))
+    median = lambda values: sorted(values)[len(values) // 2]  # noqa: E731
+    steps = probes[0]["steps"]
+
+    def line(what, values, unit, scale=1.0):
+        print(f"  {what:58s} {min(values) * scale:8.3g} {median(values) * scale:8.3g} {max(values) * scale:8.3g} {unit}")
+
+    print(f"\nwarm Sod (decks/sod.toml, 800 particles, {steps} steps, {probes[0]['threads']} thread), {repeat} runs:"
+          f"{'best':>13s} {'median':>8s} {'worst':>8s}")
+    line("`gsph run decks/sod.toml` wall time (process)", walls, "s")
+    line("stepping through the run loop", [p["run_wall"] for p in probes], "s")
+    line("the bare stepper, the same steps", [p["bare_wall"] for p in probes], "s")
+    line("the run loop's own cost a step (guard, copy, history, vote)", [p["loop_us"] for p in probes], "us")
+    line("a bare step", [p["step_us"] for p in probes], "us")
+    line("a bare step at 50 particles (the stepper's own cost)", [p["small_step_us"] for p in probes], "us")
+
+
+def run_loop_rows(repeat: int, threads: int, steps: int) -> None:
+    """--run-loop: the 77k 2D order 1 bar through the run loop against the bare stepper taking
+    the same steps, `repeat` times: best and median of each and of the gap."""
+    spec = {"probe": "runner", "deck": str(DECK_2D), "overrides": ["bodies.*.spacing=0.05e-3"], "threads": threads,
+            "steps": steps or 3 * steps_for(80_000, False)}
+    runs = [spawn(spec) for _ in range(repeat)]
+    median = lambda values: sorted(values)[len(values) // 2]  # noqa: E731
+    loop = [r["n"] * r["steps"] / r["wall"] for r in runs]
+    bare = [r["n"] * r["steps"] / r["bare_wall"] for r in runs]
+    gap = [100 * (r["bare_wall"] / r["wall"] - 1) for r in runs]
+    print(f"\n2D order 1 at {runs[0]['n']}, {runs[0]['steps']} steps, {runs[0]['threads']} threads, {repeat} runs "
+          f"(best / median / worst):")
+    print(f"  through the run loop        {max(loop):.3g} / {median(loop):.3g} / {min(loop):.3g} p-steps/s")
+    print(f"  the bare stepper, same steps {max(bare):.3g} / {median(bare):.3g} / {min(bare):.3g} p-steps/s")
+    print(f"  the loop against the bare stepper, each run's pair: {max(gap):+.1f}% / {median(gap):+.1f}% / "
+          f"{min(gap):+.1f}%")
 
 
 def fmt_rate(x: float) -> str:
@@ -291,7 +402,17 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5,
                     help="1-thread / all-thread pairs of the 80k 2D row for the scaling figures (default 3)")
     ap.add_argument("--json", type=Path, help="also write the results here")
+    ap.add_argument("--sod", action="store_true",
+                    help="only the small-run figures: a warm Sod run and its per-step costs, --repeat times")
+    ap.add_argument("--run-loop", action="store_true",
+                    help="only the 77k 2D row through the run loop against the bare stepper, --repeat times")
     args = ap.parse_args()
+    if args.sod:
+        small_runs(args.repeat)
+        return
+    if args.run_loop:
+        run_loop_rows(args.repeat, args.threads, args.steps)
+        return
     t_bench = time.time()
     cores = os.cpu_count() or 1
     rows = []
@@ -384,10 +505,12 @@ def main() -> None:
         checks.append((f"{alls[0]['threads']} threads >= 1.7x faster than 1", speedup >= 1.7,
                        f"{speedup:.2f}x best (median {speedup_median:.2f}x)"))
     if runner:
-        bare = median(rn) if scaling else next(rate(r) for k, _, r in rows if k == "2d-o1" and r["n"] == runner["n"])
+        loop, bare = rate(runner), runner["n"] * runner["steps"] / runner["bare_wall"]
         print(f"through the run loop (guard, rollback copy, history, rate bound; nothing written), 2D order 1 at "
-              f"{runner['n']}: {rate(runner):.3g} p-steps/s, {100 * (rate(runner) / bare - 1):+.0f}% against the "
-              f"bare stepper's {'median' if scaling else 'row'}")
+              f"{runner['n']}, {runner['steps']} steps: {loop:.3g} p-steps/s, {100 * (loop / bare - 1):+.1f}% against "
+              f"the bare stepper taking the same steps ({bare:.3g})")
+        checks.append(("the run loop within 5% of the bare stepper", loop >= 0.95 * bare,
+                       f"{100 * (loop / bare - 1):+.1f}%"))
     if jit:
         cold, warm = jit
         print(f"JIT, 2D strength deck: cold (empty cache) compile {cold['compile']:.1f} s, first step after "
