@@ -210,8 +210,8 @@ def _bare_same_steps(case, dts) -> float:
 def run_through_runner(spec: dict) -> dict:
     """The same problem through the run loop of `gsph run` (Simulation, nothing written): the
     stepper plus the guard's scan, the rollback copy, the history row and the rate bound of
-    every step; then the bare stepper taking the same steps (_bare_same_steps), so that the
-    two differ by the loop's own cost alone (the bare rows stop earlier in the impact, where
+    every step; and the bare stepper taking the same steps (_bare_same_steps), loop and bare
+    alternated twice, so that the two differ by the loop's own cost alone (the bare rows stop earlier in the impact, where
     the lists are shorter). Three times the steps of a row; both include the first step,
     which sizes the neighbour lists."""
     import numba
@@ -229,8 +229,14 @@ def run_through_runner(spec: dict) -> dict:
     case = build_case(load_deck(Path(spec["deck"]), [*spec["overrides"], f"case.t_end={t_end!r}"]))
     sim = Simulation(case, None)
     result = sim.run()
-    bare = _bare_same_steps(case, [row[2] for row in sim.history.rows[1:]])
-    return {"n": result.particles, "steps": result.steps_taken, "wall": result.wall["stepping"], "bare_wall": bare,
+    dts = [row[2] for row in sim.history.rows[1:]]
+    # The bare stepper before and after the loop's run, a second loop run between: the host's
+    # other tenants change the speed by tens of percent from one minute to the next.
+    bare = _bare_same_steps(case, dts)
+    again = Simulation(build_case(case.deck), None).run()
+    bare = 0.5 * (bare + _bare_same_steps(case, dts))
+    wall = 0.5 * (result.wall["stepping"] + again.wall["stepping"])
+    return {"n": result.particles, "steps": result.steps_taken, "wall": wall, "bare_wall": bare,
             "threads": numba.get_num_threads()}
 
 
