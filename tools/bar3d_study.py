@@ -53,6 +53,8 @@ RUNS = [  # (label, deck, overrides)
     ("3D 0.4 mm h/dx 1.5", QUARTER, O2 + _at(0.4e-3, 1.5)),
     ("rz 0.4 mm h/dx 2.0", RZ, _at(0.4e-3, 2.0)),
     ("3D 0.4 mm h/dx 2.0", QUARTER, O2 + _at(0.4e-3, 2.0)),
+    ("3D 0.4 mm h/dx 1.2 wendland_c2", QUARTER, O2 + _at(0.4e-3, 1.2)
+     + ["scheme.kernel=wendland_c2", "scheme.deviatoric_kernel=wendland_c2"]),
     ("rz 0.3 mm h/dx 1.2", RZ, _at(0.3e-3, 1.2)),
     ("3D 0.3 mm h/dx 1.2", QUARTER, O2 + _at(0.3e-3, 1.2)),
     ("rz 0.3 mm h/dx 2.0", RZ, _at(0.3e-3, 2.0)),

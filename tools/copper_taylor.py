@@ -56,6 +56,7 @@ RUNS = [
                                                                  "scheme.time_integration=euler"]),
     ("3D o2 hancock 0.4 mm", "taylor_bar_copper_3d.toml", ["scheme.reconstruction=2",
                                                            "scheme.time_integration=hancock"]),
+    ("3D quarter o2 hancock h = 2 dx 0.4 mm (the deck)", "taylor_bar_copper_3d_quarter_h2.toml", []),
 ]
 
 
