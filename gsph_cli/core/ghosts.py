@@ -93,10 +93,15 @@ def mirror_positions(x, base, src, wall, wall_point, wall_normal):
 
 @njit(cache=True)
 def mirror_vectors(v, base, src, wall, wall_normal):
-    """v_g = v_s - 2 (v_s . n) n: normal component reversed, tangential kept."""
+    """v_g = v_s - 2 (v_s . n) n: normal component reversed, tangential kept; a plain copy
+    where wall[g] < 0 (a periodic image)."""
     d = v.shape[1]
     for g in range(src.shape[0]):
         s, w = src[g], wall[g]
+        if w < 0:
+            for a in range(d):
+                v[base + g, a] = v[s, a]
+            continue
         vn = 0.0
         for a in range(d):
             vn += v[s, a] * wall_normal[w, a]
@@ -107,10 +112,16 @@ def mirror_vectors(v, base, src, wall, wall_normal):
 @njit(cache=True)
 def mirror_tensors(t, base, src, wall, wall_normal):
     """t_g = R t_s R with R = I - 2 n n (for a gradient: R grad_s R); wall_normal has as many
-    components as the tensor has rows (padded with zeros for a 3x3 deviator in 1D/2D)."""
+    components as the tensor has rows (padded with zeros for a 3x3 deviator in 1D/2D); a
+    plain copy where wall[g] < 0 (a periodic image)."""
     d = t.shape[1]
     for g in range(src.shape[0]):
         s, w = src[g], wall[g]
+        if w < 0:
+            for a in range(d):
+                for b in range(d):
+                    t[base + g, a, b] = t[s, a, b]
+            continue
         for a in range(d):
             for b in range(d):
                 acc = 0.0
@@ -204,9 +215,10 @@ class Boundaries:
         self.walls = walls
         self.periodic = tuple(periodic)
         n_walls = 0 if walls is None else len(walls[1])
+        self._normals = walls[1] if walls is not None else np.zeros((0, dimension))
+        self.normal3 = np.zeros((n_walls, 3))
+        self.normal3[:, :dimension] = self._normals
         if walls is not None:
-            self.normal3 = np.zeros((n_walls, 3))
-            self.normal3[:, :dimension] = walls[1]
             # _mirrors[w, v]: wall w's layer mirrors the ghosts of wall v (an earlier wall). Only
             # for perpendicular walls: their reflections commute and square to the identity, so
             # one pass through the walls makes every image of images, each once (two walls: 3
@@ -217,6 +229,7 @@ class Boundaries:
             # and periodic images, as a single wall does.
             cosines = np.abs(walls[1] @ walls[1].T)
             self._mirrors = (cosines < PERPENDICULAR) & (np.arange(n_walls)[None, :] < np.arange(n_walls)[:, None])
+        self._src_rows, self._wall_rows = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
         self._ghost_wall = np.empty(0, dtype=np.int64)  # the wall of each wall ghost, in row order
         self.layers: list[_Layer] = []
         n_layers = len(self.periodic) + n_walls
@@ -242,7 +255,7 @@ class Boundaries:
                 find_periodic_sources(x, m, axis.axis, axis.lo, axis.hi, reach, self._src[k], self._tag[k])
             layer = _Layer(m, self._src[k][:count], periodic=axis, shift=self._tag[k][:count])
             x = reserve(m + count)
-            self._refresh_layer(layer, x, "position")
+            self._positions(layer, x)
             self.layers.append(layer)
             m += count
         if self.walls is not None:
@@ -256,7 +269,7 @@ class Boundaries:
                     find_wall_sources(*args, self._src[k], self._tag[k])
                 layer = _Layer(m, self._src[k][:count], wall=self._tag[k][:count])
                 x = reserve(m + count)
-                self._refresh_layer(layer, x, "position")
+                self._positions(layer, x)
                 self.layers.append(layer)
                 m += count
                 done = m - n_plain  # wall ghosts so far
@@ -265,32 +278,43 @@ class Boundaries:
                     grown[:done - count] = self._ghost_wall[:done - count]
                     self._ghost_wall = grown
                 self._ghost_wall[done - count:done] = w
+        self._flatten(m)
         return x, m
 
     def refresh(self, field: np.ndarray, kind: str = "scalar") -> None:
         """Rewrite the ghost rows of `field` from their sources. kind: scalar, vector, position,
-        gradient (a d x d velocity gradient) or deviator (3 x 3)."""
-        for layer in self.layers:
-            self._refresh_layer(layer, field, kind)
-
-    def _refresh_layer(self, layer: _Layer, field: np.ndarray, kind: str) -> None:
-        if layer.periodic is not None:
-            if kind == "position":
-                shift_positions(field, layer.base, layer.src, layer.periodic.axis, layer.shift)
-            else:
-                copy_rows(field, layer.base, layer.src)
+        gradient (a d x d velocity gradient) or deviator (3 x 3). One jitted call over every
+        layer at once (but positions): in row order, so a layer's sources in earlier layers are
+        written first."""
+        if kind == "position":
+            for layer in self.layers:
+                self._positions(layer, field)
             return
-        points, normals = self.walls
+        base, src, wall = self.n_real, self._all_src, self._all_wall
         if kind == "scalar":
-            copy_rows(field, layer.base, layer.src)
+            copy_rows(field, base, src)
         elif kind == "vector":
-            mirror_vectors(field, layer.base, layer.src, layer.wall, normals)
-        elif kind == "position":
-            mirror_positions(field, layer.base, layer.src, layer.wall, points, normals)
-        elif kind == "gradient":
-            mirror_tensors(field, layer.base, layer.src, layer.wall, normals)
+            mirror_vectors(field, base, src, wall, self._normals)
         else:
-            mirror_tensors(field, layer.base, layer.src, layer.wall, self.normal3)
+            mirror_tensors(field, base, src, wall, self._normals if kind == "gradient" else self.normal3)
+
+    def _positions(self, layer: _Layer, x: np.ndarray) -> None:
+        if layer.periodic is not None:
+            shift_positions(x, layer.base, layer.src, layer.periodic.axis, layer.shift)
+        else:
+            mirror_positions(x, layer.base, layer.src, layer.wall, *self.walls)
+
+    def _flatten(self, m: int) -> None:
+        """Every layer's sources in one array of rows n..m-1, with the wall of each ghost (-1: a
+        periodic image, a plain copy but for its position)."""
+        k = m - self.n_real
+        if k > self._src_rows.shape[0]:
+            self._src_rows, self._wall_rows = _room(self._src_rows, k), _room(self._wall_rows, k)
+        self._all_src, self._all_wall = self._src_rows[:k], self._wall_rows[:k]
+        for layer in self.layers:
+            rows = slice(layer.base - self.n_real, layer.base - self.n_real + layer.src.shape[0])
+            self._all_src[rows] = layer.src
+            self._all_wall[rows] = -1 if layer.wall is None else layer.wall
 
     def keep_inside(self, p: Particles) -> None:
         """After the position update: reflect wall crossings, wrap periodic axes."""
