@@ -26,6 +26,7 @@ and its reason), stable_dt, limiting_particles, scan, reorder, and the stage tim
 
 import time
 from dataclasses import dataclass, field, fields
+from operator import attrgetter, is_
 from typing import NamedTuple
 
 import numpy as np
@@ -42,6 +43,8 @@ from gsph_cli.core.timestep import CFL, NO_BOUND, Vote, particle_time_steps, rat
 from gsph_cli.physics.kernels import support_radius
 
 REORDER_EVERY = 100  # steps between re-sorts into cell order
+_OWN = ("e", "eps_p", "w_p", "w_dev")  # the Particles arrays a State holds as they are (no ghost rows)
+_HELD = attrgetter(*EXTENDED, *_OWN)  # every Particles array the State holds, in one C call
 
 
 class SchemeConfig(NamedTuple):
@@ -93,7 +96,6 @@ class Stepper:
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
         self.rows = n if self.boundaries is None else n + n // 8 + 64
         self._buf = {name: self._rows_like(getattr(particles, name), self.rows) for name in EXTENDED}
-        self._views: dict = {}
         self._buf["vol"] = np.zeros(self.rows)
         self._buf["radius"] = np.zeros(self.rows if self.rz else 1)  # rz: each row's floored radius
         self._allocate(n, d)
@@ -120,20 +122,26 @@ class Stepper:
         self._buf[name] = np.zeros((self.rows,) + shape)
 
     def _bind(self) -> None:
-        """The Particles fields become views of the first n rows of the buffers."""
-        n = self.p.n
+        """The Particles fields become views of the first n rows of the buffers; the State of
+        the kernels is made here, once for as long as no array is replaced."""
+        n, b, p = self.p.n, self._buf, self.p
         for name in EXTENDED:
-            view = self._buf[name][:n]
-            setattr(self.p, name, view)
-            self._views[name] = view
+            setattr(p, name, b[name][:n])
+        self._held = _HELD(p)
+        self._state = State(b["x"], b["v"], b["rho"], b["p"], b["c"], b["m"], b["h"], b["mat"], b["tau"], b["vol"],
+                            b["radius"], p.e, p.eps_p, p.w_p, p.w_dev)
 
     def _adopt(self) -> None:
-        """Take over a field that was replaced from outside since the last step."""
-        for name in EXTENDED:
+        """Take over a field that was replaced from outside since the last call (one identity
+        check of every array the State holds: a call of each public method pays it)."""
+        held = _HELD(self.p)
+        if all(map(is_, held, self._held)):
+            return
+        for name, view in zip(EXTENDED, self._held):
             a = getattr(self.p, name)
-            if a is not self._views[name]:
-                self._views[name][:] = a
-                setattr(self.p, name, self._views[name])
+            if a is not view:
+                view[:] = a
+        self._bind()
 
     def _reserve(self, rows: int) -> np.ndarray:
         """Room for `rows` rows (real + ghosts) in every extended array; returns positions."""
@@ -148,9 +156,8 @@ class Stepper:
 
     def state(self) -> State:
         """The particle state as the kernels take it (the buffers, ghost rows included)."""
-        b, p = self._buf, self.p
-        return State(b["x"], b["v"], b["rho"], b["p"], b["c"], b["m"], b["h"], b["mat"], b["tau"], b["vol"],
-                     b["radius"], p.e, p.eps_p, p.w_p, p.w_dev)
+        self._adopt()
+        return self._state
 
     def reorder(self) -> None:
         """Put the particles in the order of their neighbour-search cells (ascending index within
@@ -213,15 +220,12 @@ class Stepper:
 
     def refresh_eos(self) -> None:
         """P and c of every particle from its EOS (after the state was set from outside)."""
-        self._adopt()
         update_pressure(self.p.n, self.state(), self.mt)
 
     def vote(self, rate_limit: float = 0.0) -> Vote:
         """The next step's bound and its reason: the CFL limit, and with rate_limit > 0 the
         rate limits (timestep) of the last step taken, if any."""
-        self._adopt()
-        st = self.state()
-        dt, i = cfl_time_step(self.p.n, st, self.mt, self.scheme.cfl)
+        dt, i = cfl_time_step(self.p.n, self.state(), self.mt, self.scheme.cfl)
         cfl = Vote(dt, CFL, i)
         if rate_limit <= 0.0 or self.dt_last <= 0.0:
             return cfl
@@ -241,7 +245,6 @@ class Stepper:
     def limiting_particles(self, rate_limit: float, count: int) -> np.ndarray:
         """The `count` particles that hold the step down, smallest own bound first (CFL and,
         with rate_limit > 0, the last step's rates): the diagnosis of a collapsed step."""
-        self._adopt()
         own = np.empty(self.p.n)
         particle_time_steps(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last, rate_limit,
                             own)
@@ -251,5 +254,4 @@ class Stepper:
         """The instability guard (core.guard): (check, particle) of the first particle that
         fails a check, or (OK, -1). domain: (lower, upper) corners, or None."""
         lo, hi = domain if domain is not None else (np.zeros(0), np.zeros(0))
-        self._adopt()
         return scan_particles(self.p.n, self.state(), self.mt, lo, hi)
