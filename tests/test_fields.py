@@ -13,7 +13,7 @@ import pytest
 
 import gsph_cli.core
 from gsph_cli.case import build_case
-from gsph_cli.core.fields import EVOLVED, EXTENDED, FIELDS
+from gsph_cli.core.fields import EVOLVED, EXTENDED, FIELDS, evolved
 from gsph_cli.core.state import Particles
 from gsph_cli.deck import load_deck
 from gsph_cli.runner.simulation import snapshot_fields
@@ -80,6 +80,20 @@ def test_rollback_of_the_evolved_fields_repeats_the_step_bit_for_bit(deck):
     twin_stepper.step(dt)
     for f in fields(Particles):
         assert np.array_equal(getattr(p, f.name), getattr(twin, f.name)), f.name
+
+
+@pytest.mark.parametrize("kind", ["gsph", "avsph"])
+def test_a_step_without_strength_leaves_the_strength_fields_alone(kind):
+    """The rollback keeps only evolved(False) when no material has strength."""
+    case = build_case(load_deck(DECKS / "sod.toml", ["bodies.*.spacing=0.02", f"scheme.kind={kind}"]))
+    p = case.initial_particles()
+    stepper = case.stepper(p)
+    stepper.refresh_eos()
+    before = {name: getattr(p, name).copy() for name in EVOLVED}
+    for _ in range(3):
+        stepper.step(stepper.stable_dt())
+    changed = {name for name in EVOLVED if not np.array_equal(getattr(p, name), before[name])}
+    assert changed <= set(evolved(False)) < set(EVOLVED)
 
 
 def _kernels():

@@ -50,3 +50,8 @@ BY_NAME = {f.name: f for f in FIELDS}
 EXTENDED = {f.name: f.ghost for f in FIELDS if f.ghost is not None}
 # What a step changes: kept from the step before so that an unstable step can be undone.
 EVOLVED = tuple(f.name for f in FIELDS if f.evolved)
+
+
+def evolved(strength: bool) -> tuple[str, ...]:
+    """What a step of a case changes: without strength no stage writes the strength fields."""
+    return tuple(name for name in EVOLVED if strength or not BY_NAME[name].strength)

@@ -16,7 +16,7 @@ from gsph_cli import __version__
 from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
 from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
-from gsph_cli.core.fields import EVOLVED, FIELDS
+from gsph_cli.core.fields import FIELDS, evolved
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles
 from gsph_cli.core.state import Particles
 from gsph_cli.core.stepper import REORDER_EVERY, Stepper
@@ -259,7 +259,7 @@ class Simulation:
         self.series = None
         self._written_step = self.steps if restart else None  # a restart's snapshot is on disk already
         self.rejected_steps = 0
-        self._good = {name: getattr(self.particles, name).copy() for name in EVOLVED}
+        self._good = {name: getattr(self.particles, name).copy() for name in evolved(case.materials.any_strength)}
         self.wall["setup"] = time.perf_counter() - t0
 
     # -- pieces ------------------------------------------------------------------
