@@ -21,19 +21,20 @@ from gsph_cli.core.state import Particles
 
 def energy_parts(p: Particles, shear_modulus: np.ndarray) -> tuple[float, float, float, float, float]:
     """(kinetic, internal, plastic work, elastic shear energy, deviatoric work) of the state [J].
-    Plain sums, not np.dot: a BLAS call may start threads (gsph_cli/__init__.py)."""
-    kinetic = 0.5 * float(np.sum(p.m * np.einsum("ij,ij->i", p.v, p.v)))
-    internal = float(np.sum(p.m * p.e))
-    plastic = float(np.sum(p.m * p.w_p))
-    g = shear_modulus[p.mat]
-    solid = g > 0.0
-    if not solid.any():  # (the sum of nothing: 0.0, without the masked copies)
-        shear = 0.0
-    else:  # all solid: the arrays themselves, the same numbers in the same order as masked copies
+    Plain sums, not np.dot: a BLAS call may start threads (gsph_cli/__init__.py); the method
+    a.sum(), the same reduction as np.sum(a) without its Python wrapper (the run loop records
+    these every step)."""
+    kinetic = 0.5 * float((p.m * np.einsum("ij,ij->i", p.v, p.v)).sum())
+    internal = float((p.m * p.e).sum())
+    plastic = float((p.m * p.w_p).sum())
+    shear = 0.0  # the sum of nothing (no material has strength: not even the gather of g)
+    g = shear_modulus[p.mat] if (shear_modulus > 0.0).any() else None
+    if g is not None and (solid := g > 0.0).any():
+        # all solid: the arrays themselves, the same numbers in the same order as masked copies
         tau, m, g, rho = (p.tau, p.m, g, p.rho) if solid.all() else (p.tau[solid], p.m[solid], g[solid],
                                                                        p.rho[solid])
-        shear = float(np.sum(m * np.einsum("ijk,ijk->i", tau, tau) / (4.0 * g * rho)))
-    return kinetic, internal, plastic, shear, float(np.sum(p.m * p.w_dev))
+        shear = float((m * np.einsum("ijk,ijk->i", tau, tau) / (4.0 * g * rho)).sum())
+    return kinetic, internal, plastic, shear, float((p.m * p.w_dev).sum())
 
 
 def numerical_dissipation(internal: float, plastic: float, shear: float, start: tuple) -> float:
