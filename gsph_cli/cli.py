@@ -94,7 +94,10 @@ def main(argv=None) -> int:
         deck = load_deck(args.deck, args.overrides)
         if args.command == "check":
             return _check(deck, args, err)
-        return _run(deck, args, err, guard)
+        code = _run(deck, args, err, guard)
+        if argv is None:  # a program whose run is over: everything is written and closed
+            _exit_now(code)
+        return code
     except DeckError as exc:
         err.print(Text.assemble(("error:", "red"), f" {exc}"))
         return EXIT_BAD_INPUT
@@ -106,6 +109,18 @@ def main(argv=None) -> int:
             guard.restore()
         elif guard is not None:  # a program absorbs signals until it has exited
             guard.ignore_until_exit()
+
+
+def _exit_now(code: int) -> None:
+    """Exit without the interpreter's teardown of Numba, LLVM and NumPy (0.1-0.6 s measured,
+    more than the whole of a small run's stepping at times); only the console's buffers are
+    still to flush. Signals need no handlers any more: nothing is left to save."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be told
+            pass
+    os._exit(code)
 
 
 def _sweep(args, err: Console) -> int:
