@@ -45,6 +45,7 @@ from gsph_cli.physics.kernels import support_radius
 REORDER_EVERY = 100  # steps between re-sorts into cell order
 _OWN = ("e", "eps_p", "w_p", "w_dev")  # the Particles arrays a State holds as they are (no ghost rows)
 _HELD = attrgetter(*EXTENDED, *_OWN)  # every Particles array the State holds, in one C call
+_NO_DOMAIN = (np.zeros(0), np.zeros(0))
 
 
 class SchemeConfig(NamedTuple):
@@ -128,6 +129,7 @@ class Stepper:
         for name in EXTENDED:
             setattr(p, name, b[name][:n])
         self._held = _HELD(p)
+        self._ghosted = tuple((b[name], kind) for name, kind in EXTENDED.items() if name != "x")  # x: lay_out
         self._state = State(b["x"], b["v"], b["rho"], b["p"], b["c"], b["m"], b["h"], b["mat"], b["tau"], b["vol"],
                             b["radius"], p.e, p.eps_p, p.w_p, p.w_dev)
 
@@ -197,9 +199,8 @@ class Stepper:
         n = m = self.p.n
         if self.boundaries is not None:
             _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(self.p.h.max()), self._reserve)
-            for name, kind in EXTENDED.items():
-                if name != "x":
-                    self._refresh(self._buf[name], kind)
+            for a, kind in self._ghosted:
+                self.boundaries.refresh(a, kind)
             t0 = self.times.add("ghosts", t0)
         b = self._buf
         pairs = self.search.build(b["x"][:m], b["h"][:m], n)
@@ -253,5 +254,5 @@ class Stepper:
     def scan(self, domain) -> tuple[int, int]:
         """The instability guard (core.guard): (check, particle) of the first particle that
         fails a check, or (OK, -1). domain: (lower, upper) corners, or None."""
-        lo, hi = domain if domain is not None else (np.zeros(0), np.zeros(0))
+        lo, hi = domain if domain is not None else _NO_DOMAIN
         return scan_particles(self.p.n, self.state(), self.mt, lo, hi)
