@@ -211,9 +211,10 @@ def run_through_runner(spec: dict) -> dict:
     """The same problem through the run loop of `gsph run` (Simulation, nothing written): the
     stepper plus the guard's scan, the rollback copy, the history row and the rate bound of
     every step; and the bare stepper taking the same steps (_bare_same_steps), loop and bare
-    alternated twice, so that the two differ by the loop's own cost alone (the bare rows stop earlier in the impact, where
-    the lists are shorter). Three times the steps of a row; both include the first step,
-    which sizes the neighbour lists."""
+    alternated three times, the fastest of each kept: the host's other tenants only ever add
+    time, so the two fastest differ by the loop's own cost alone (the bare rows stop earlier in
+    the impact, where the lists are shorter). Three times the steps of a row; both include the
+    first step, which sizes the neighbour lists."""
     import numba
 
     from gsph_cli.case import build_case
@@ -230,13 +231,11 @@ def run_through_runner(spec: dict) -> dict:
     sim = Simulation(case, None)
     result = sim.run()
     dts = [row[2] for row in sim.history.rows[1:]]
-    # The bare stepper before and after the loop's run, a second loop run between: the host's
-    # other tenants change the speed by tens of percent from one minute to the next.
-    bare = _bare_same_steps(case, dts)
-    again = Simulation(build_case(case.deck), None).run()
-    bare = 0.5 * (bare + _bare_same_steps(case, dts))
-    wall = 0.5 * (result.wall["stepping"] + again.wall["stepping"])
-    return {"n": result.particles, "steps": result.steps_taken, "wall": wall, "bare_wall": bare,
+    loop, bare = [result.wall["stepping"]], [_bare_same_steps(case, dts)]
+    for _ in range(2):
+        loop.append(Simulation(build_case(case.deck), None).run().wall["stepping"])
+        bare.append(_bare_same_steps(case, dts))
+    return {"n": result.particles, "steps": result.steps_taken, "wall": min(loop), "bare_wall": min(bare),
             "threads": numba.get_num_threads()}
 
 
