@@ -469,3 +469,14 @@ def test_checker_fails_on_a_missing_snapshot(tmp_path):
     p = subprocess.run([sys.executable, str(CHECK_OUTPUTS), "--backend", "vtk", str(tmp_path / "series.xdmf")],
                        capture_output=True, text=True, timeout=150)
     assert p.returncode == 1 and p.stdout.strip().endswith("0 passed, 1 failed"), p.stdout + p.stderr
+
+
+def test_the_index_files_escape_as_the_standard_library_does():
+    """output.markup stands in for xml.sax.saxutils (whose import pulls in urllib and ssl)."""
+    from xml.sax.saxutils import escape as sax_escape
+    from xml.sax.saxutils import quoteattr as sax_quoteattr
+
+    from gsph_cli.output.markup import escape, quoteattr
+
+    for text in ["", "snap_00001.h5:/position", "a&b<c>d&amp;", 'say "x"', "it's", "both \"'", "tab\tnl\ncr\r"]:
+        assert escape(text) == sax_escape(text) and quoteattr(text) == sax_quoteattr(text), text

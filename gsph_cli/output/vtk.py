@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import meshio
 import numpy as np
+
+from .markup import quoteattr
 
 
 def write_vtu(path: Path, positions: np.ndarray, fields, compress: bool = False) -> None:

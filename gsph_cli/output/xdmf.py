@@ -9,9 +9,8 @@ and nothing is drawn.  HDF5 paths are relative to the .xdmf file.
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape, quoteattr
-
 from .hdf5 import DatasetInfo, SnapshotInfo
+from .markup import escape, quoteattr
 
 _ATTRIBUTE_TYPE = {(): "Scalar", (3,): "Vector", (3, 3): "Tensor"}
 _NUMBER_TYPE = {"f": "Float", "i": "Int", "u": "UInt"}
