@@ -9,7 +9,6 @@ import time
 from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn
 from rich.table import Column
 from rich.table import Table
 
@@ -184,6 +183,8 @@ class RunProgress:
         else:
             self.log.say(f"stepping from t = {sim.t:.6g} s; a line every {_LINE_INTERVAL:g} s")
         if self.live:
+            from rich.progress import BarColumn, Progress, TextColumn  # a terminal only (its import: ~10 ms)
+
             # one text column, the least needed last: a narrow terminal cuts the end off
             self.bar = Progress(
                 BarColumn(bar_width=16, table_column=Column(min_width=16, no_wrap=True)),
