@@ -192,7 +192,8 @@ def test_rate_time_step_bound_and_its_reason(seed):
     """dt <= f sqrt(h/|a|) and dt <= f rho/|drho/dt|, with a = (v_new - v_old)/dt, particle by
     particle; the vote names the bound that wins and the particle that sets it."""
     from gsph_cli.core.integrate import Rates
-    from gsph_cli.core.timestep import ACCELERATION, DENSITY_RATE, rate_time_step
+    from gsph_cli.core.state import Materials
+    from gsph_cli.core.timestep import ACCELERATION, DENSITY_RATE, time_step_votes
 
     rng = np.random.default_rng(seed)
     n = 700  # several blocks of the reduction
@@ -203,7 +204,9 @@ def test_rate_time_step_bound_and_its_reason(seed):
     by_acc, by_rho = 0.25 * np.sqrt(h / a), 0.25 * rho / np.abs(drho)
     st = _state(n, h, rho, np.ones(n), v_new, np.zeros(n, np.int32))
     rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
-    dt, limiter, i = rate_time_step(n, st, rates, 0.1, 0.25)
+    mt = Materials(eos=np.zeros(1, np.int64), par=np.zeros((1, 8)), strength=np.zeros(1, np.int64),
+                   strength_par=np.zeros((1, 4)), shear_modulus=np.zeros(1))
+    dt, limiter, i = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)[2:]
     assert dt == pytest.approx(min(by_acc.min(), by_rho.min()), rel=1e-14)
     if by_acc.min() <= by_rho.min():
         assert limiter == ACCELERATION and i == np.argmin(by_acc)
@@ -216,7 +219,7 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     with c_L = sqrt(c^2 + 4G/(3 rho)), and the rate bounds; their minimum is the run's step."""
     from gsph_cli.core.integrate import Rates, cfl_time_step
     from gsph_cli.core.state import Materials
-    from gsph_cli.core.timestep import particle_time_steps, rate_time_step
+    from gsph_cli.core.timestep import particle_time_steps, time_step_votes
 
     rng = np.random.default_rng(4)
     n = 600
@@ -236,7 +239,9 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     np.testing.assert_allclose(out, np.minimum(cfl, rate), rtol=1e-14)
     dt_cfl, i_cfl = cfl_time_step(n, st, mt, 0.3)
     assert dt_cfl == cfl.min() and i_cfl == np.argmin(cfl)
-    assert out.min() == min(dt_cfl, rate_time_step(n, st, rates, 0.1, 0.25)[0])
+    votes = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)
+    assert votes[:2] == (dt_cfl, i_cfl)  # the one-pass vote's CFL part is cfl_time_step's
+    assert out.min() == min(dt_cfl, votes[2])
     particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.0, out)  # rate limit off
     np.testing.assert_allclose(out, cfl, rtol=1e-14)
 

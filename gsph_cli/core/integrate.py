@@ -14,7 +14,7 @@ from gsph_cli.physics.strength import longitudinal_wave_speed
 
 class Rates(NamedTuple):
     """The rates of a step and v^n, per real particle; the rate limit of the next step's dt
-    (timestep.rate_time_step) reads the last step's."""
+    (timestep.time_step_votes) reads the last step's."""
 
     acc: np.ndarray  # (n, d)
     drho_dt: np.ndarray

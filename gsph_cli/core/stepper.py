@@ -39,7 +39,7 @@ from gsph_cli.core.guard import scan_particles
 from gsph_cli.core.integrate import Rates, cfl_time_step, update_pressure
 from gsph_cli.core.neighbours import NeighbourSearch, Pairs, cell_keys
 from gsph_cli.core.state import MaterialTable, Particles, State
-from gsph_cli.core.timestep import CFL, NO_BOUND, Vote, particle_time_steps, rate_time_step, smallest
+from gsph_cli.core.timestep import CFL, NO_BOUND, Vote, particle_time_steps, smallest, time_step_votes
 from gsph_cli.physics.kernels import support_radius
 
 REORDER_EVERY = 100  # steps between re-sorts into cell order
@@ -226,18 +226,19 @@ class Stepper:
     def vote(self, rate_limit: float = 0.0) -> Vote:
         """The next step's bound and its reason: the CFL limit, and with rate_limit > 0 the
         rate limits (timestep) of the last step taken, if any."""
-        dt, i = cfl_time_step(self.p.n, self.state(), self.mt, self.scheme.cfl)
-        cfl = Vote(dt, CFL, i)
         if rate_limit <= 0.0 or self.dt_last <= 0.0:
-            return cfl
-        return smallest(cfl, self.rate_vote(rate_limit))
+            dt, i = cfl_time_step(self.p.n, self.state(), self.mt, self.scheme.cfl)
+            return Vote(dt, CFL, i)
+        dt, i, *rates = time_step_votes(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last,
+                                        rate_limit)
+        return smallest(Vote(dt, CFL, i), Vote(*rates))
 
     def rate_vote(self, rate_limit: float) -> Vote:
         """The rate limits of the last step taken alone (NO_BOUND if none or rate_limit = 0)."""
         if rate_limit <= 0.0 or self.dt_last <= 0.0:
             return NO_BOUND
-        dt, limiter, i = rate_time_step(self.p.n, self.state(), self.rates, self.dt_last, rate_limit)
-        return Vote(dt, limiter, i)
+        return Vote(*time_step_votes(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last,
+                                     rate_limit)[2:])
 
     def stable_dt(self) -> float:
         """The CFL step."""

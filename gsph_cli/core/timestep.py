@@ -65,31 +65,41 @@ def rate_limits(i, h, v_new, v_old, dt_last, rho, drho_dt, factor):
 
 
 @njit(cache=True, parallel=True)
-def rate_time_step(n, st, rates, dt_last, factor):
-    """(dt, limiter, i): the smallest rate limit over particles, ACCELERATION or DENSITY_RATE,
-    and the first particle that sets it."""
+def time_step_votes(n, st, mt, cfl, rates, dt_last, factor):
+    """The CFL bound and the rate limits in one pass over the particles (one parallel region
+    a step, not two): (dt, i) of the CFL step as integrate.cfl_time_step gives it, then (dt,
+    limiter, i) of the smallest rate limit, ACCELERATION or DENSITY_RATE; each with the first
+    particle that sets it."""
     h = st.h
+    c = st.c
     v = st.v
     rho = st.rho
+    mat = st.mat
+    shear_modulus = mt.shear_modulus
     v_old = rates.v_old
     drho_dt = rates.drho_dt
     blocks = (n + BLOCK - 1) // BLOCK
-    best = np.full(2 * blocks, math.inf)
-    who = np.full(2 * blocks, -1)
+    best = np.full(3 * blocks, math.inf)
+    who = np.full(3 * blocks, -1)
     for blk in prange(blocks):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            limit = cfl_limit(i, h, c, v, rho, mat, shear_modulus, cfl)
+            if smaller(limit, best[3 * blk]):
+                best[3 * blk] = limit
+                who[3 * blk] = i
             by_acc, by_rho = rate_limits(i, h, v, v_old, dt_last, rho, drho_dt, factor)
-            if smaller(by_acc, best[2 * blk]):
-                best[2 * blk] = by_acc
-                who[2 * blk] = i
-            if smaller(by_rho, best[2 * blk + 1]):
-                best[2 * blk + 1] = by_rho
-                who[2 * blk + 1] = i
-    dt_acc, i_acc = first_minimum(best[0::2], who[0::2])
-    dt_rho, i_rho = first_minimum(best[1::2], who[1::2])
+            if smaller(by_acc, best[3 * blk + 1]):
+                best[3 * blk + 1] = by_acc
+                who[3 * blk + 1] = i
+            if smaller(by_rho, best[3 * blk + 2]):
+                best[3 * blk + 2] = by_rho
+                who[3 * blk + 2] = i
+    dt_cfl, i_cfl = first_minimum(best[0::3], who[0::3])
+    dt_acc, i_acc = first_minimum(best[1::3], who[1::3])
+    dt_rho, i_rho = first_minimum(best[2::3], who[2::3])
     if smaller(dt_rho, dt_acc):
-        return dt_rho, DENSITY_RATE, i_rho
-    return dt_acc, ACCELERATION, i_acc
+        return dt_cfl, i_cfl, dt_rho, DENSITY_RATE, i_rho
+    return dt_cfl, i_cfl, dt_acc, ACCELERATION, i_acc
 
 
 @njit(cache=True, parallel=True)
