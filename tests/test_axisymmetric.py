@@ -216,6 +216,53 @@ def test_collision_on_the_axis_leaves_a_small_residual(tmp_path, integration):
     assert dp < 2e-3 and de < 3e-3
 
 
+SHEARED = """
+[case]
+name = "rz_sheared"
+dimension = 2
+geometry = "rz"
+t_end = 1e-6
+[scheme]
+riemann = "two_shock"
+kernel = "m4"
+time_integration = "euler"
+[materials.iron]
+density = 7850.0
+eos = { kind = "mie_gruneisen", c0 = 3630.0, s = 1.8, gamma0 = 1.81 }
+strength = { kind = "von_mises", shear_modulus = 80e9, yield_stress = 5e9, hardening = 0.0 }
+[[bodies]]
+material = "iron"
+shape = { kind = "box", min = [0.0, 0.0], max = [2e-3, 2e-3] }
+spacing = 2.5e-4
+velocity = [0.0, 0.0]
+[[periodic]]
+axis = 1
+min = 0.0
+max = 2e-3
+"""
+
+
+def test_shear_next_to_the_axis_pulls_as_in_the_interior(tmp_path):
+    """The z-force of the shear tau_rz = c r at rest: (1/rho)(1/r) d(r tau_rz)/dr = 2c/rho at
+    every radius. r tau_rz is even across the axis, and the ghosts carry it so (signed r times
+    the mirrored tau_rz): the first ring pulls as the interior does (measured 0.991 of 2c/rho
+    in rings 0 to 5, the lattice's own error). The conservative alternative, |r| as the shear's
+    weight (its mirror pairs' z-forces cancel), extends it as sign(r) r tau_rz, whose slope
+    the kernel smears: 1.338 of 2c/rho in ring 0 (tools/rz_axis_energy.py)."""
+    case = _case(tmp_path, SHEARED)
+    p = case.initial_particles()
+    c = 1e8 / 2e-3
+    p.tau[:, 0, 1] = p.tau[:, 1, 0] = c * p.x[:, 0]
+    stepper = case.stepper(p, reorder=False)
+    stepper.refresh_eos()
+    dt = 1e-10
+    stepper.step(dt)
+    ratio = p.v[:, 1] / dt / (2.0 * c / 7850.0)
+    ring = np.round(p.x[:, 0] / 2.5e-4 - 0.5).astype(int)
+    for k in range(6):  # rings 6 and 7 feel the free surface at r = 2 mm
+        assert abs(ratio[ring == k].mean() - 1.0) < 0.012
+
+
 BAD_RZ = [
     ("case.dimension=3", "case.geometry: rz needs case.dimension = 2"),
     ("bodies.0.shape={kind=\"box\", min=[-0.001, 0.0], max=[0.01, 0.002]}", "bodies.0.shape.min: rz: a body lies at r < 0"),
