@@ -28,7 +28,7 @@ ghosts within 2h at h = 1.2 dx). Copper rz bar, 0.4 mm, h = 1.2 dx, 80 us: E1 - 
 So the residual is the deviatoric z-force of the axis pairs times their mean z-velocity: a pair
 (i, j') and its mirror (j, i') pull the same way along z. At h = 1.5 dx: -3.035e-3 (own image
 -1.61e-3, other images z -1.50e-3, r -1.55e-4; mean P* +2.30e-4). At 0.2 mm, h = 1.2 dx:
--1.48e-3 in all. A conservative variant, |r| as the r-weight of tau_rz only (the mirror pairs'
+-1.477e-3 (own image -9.56e-4, other images z -5.63e-4, r -4e-6; mean P* +4.5e-5). A conservative variant, |r| as the r-weight of tau_rz only (the mirror pairs'
 shear z-forces then cancel, the own-image pair vanishes), was measured and rejected: it cuts
 the 0.4 mm error to +1.72e-3 (left: the tau_zz part, +1.59e-3, and the pressure's, +1.45e-4)
 and 0.2 mm from -1.48e-3 to +4.6e-4, but extends r tau_rz as sign(r) r tau_rz, whose slope the
