@@ -7,10 +7,13 @@ time loop is not involved) in its own process, so that its peak memory is its ow
   2D iron Taylor bar (decks/taylor_bar_gsph.toml), GSPH first order M4/M4, and second
   order, at about 5k, 20k, 80k and 320k particles, and AVSPH (1, 1) with M4 (the deck
   with scheme.kind=avsph, as decks/taylor_bar_avsph_11.toml) at about 5k, 20k and 80k;
-  3D copper bar (decks/taylor_bar_copper_3d.toml) at about 20k and 100k.
+  the same 2D bar at h = 2 dx (scheme.smoothing_factor=2.0, about 45 neighbours: the work
+  per particle of PySPH's Taylor-bar example, issue 18), orders 1 and 2, at about 20k and 80k;
+  3D copper bar (decks/taylor_bar_copper_3d.toml) at about 20k, 100k and 160k.
 
-Columns: particle-steps per second; neighbour-list entries per second (each pair counted
-from both ends, as the gathers visit it); the share of the step in each stage; peak
+Columns: neighbours per particle (list entries over particles); particle-steps per second;
+pair interactions per second (neighbour-list entries: each pair counted from both ends, as
+the gathers visit it and as PySPH counts its pair loops); the share of the step in each stage; peak
 memory per particle while stepping (peak RSS above the interpreter with the compiled
 code loaded, particle state included); threads. "output" is one snapshot of every
 format, timed, at the deck's snapshot cadence (snapshots per step = (t_end / every) /
@@ -29,6 +32,7 @@ its first step of the 2D strength deck; and the issue's targets, checked.
     python tools/bench_core.py            # default sizes, < 10 min on 2 cores
     python tools/bench_core.py --quick    # smoke test: smallest sizes, few steps
     python tools/bench_core.py --threads 1 --rows 2d-o1
+    python tools/bench_core.py --rows 2d-o1-h2 2d-o2-h2 --row-repeat 3 --no-scaling --no-jit
     python tools/bench_core.py --sod --repeat 5   # small runs: warm Sod wall time, per-step costs
     python tools/bench_core.py --run-loop --repeat 5   # the run loop against the bare stepper
 """
@@ -56,8 +60,12 @@ PROBLEMS = [
      [(5e3, 0.2e-3), (20e3, 0.1e-3), (80e3, 0.05e-3), (320e3, 0.025e-3)]),
     ("2d-av11", "2D AVSPH (1,1) M4", DECK_2D, ["scheme.kind=avsph", "scheme.av_alpha=1.0", "scheme.av_beta=1.0"],
      [(5e3, 0.2e-3), (20e3, 0.1e-3), (80e3, 0.05e-3)]),
+    ("2d-o1-h2", "2D GSPH o1 M4/M4 h=2dx", DECK_2D, ["scheme.smoothing_factor=2.0"],
+     [(20e3, 0.1e-3), (80e3, 0.05e-3)]),
+    ("2d-o2-h2", "2D GSPH o2 M4/M4 h=2dx", DECK_2D, ["scheme.reconstruction=2", "scheme.smoothing_factor=2.0"],
+     [(20e3, 0.1e-3), (80e3, 0.05e-3)]),
     ("3d-o1", "3D GSPH order 1 M4/M4", DECK_3D, [],
-     [(20e3, 0.38e-3), (100e3, 0.222e-3)]),
+     [(20e3, 0.38e-3), (100e3, 0.222e-3), (160e3, 0.187e-3)]),
 ]
 STAGES = ("neighbours", "gradients", "hydrodynamic", "deviatoric", "avsph", "update", "ghosts", "other", "output")
 
@@ -400,7 +408,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke test: smallest size of each problem, 5 steps")
     ap.add_argument("--threads", type=int, default=0, help="threads (default: all cores)")
-    ap.add_argument("--rows", nargs="+", default=[k for k, *_ in PROBLEMS], help="problems: 2d-o1 2d-o2 2d-av11 3d-o1")
+    ap.add_argument("--rows", nargs="+", default=[k for k, *_ in PROBLEMS],
+                    help="problems: " + " ".join(k for k, *_ in PROBLEMS))
+    ap.add_argument("--row-repeat", type=int, default=1,
+                    help="runs of each row, interleaved over the rows: the table shows the best, with the median")
     ap.add_argument("--max-particles", type=float, default=float("inf"), help="skip larger sizes")
     ap.add_argument("--steps", type=int, default=0, help="steps per row (default: ~4e6 particle-steps)")
     ap.add_argument("--no-jit", action="store_true", help="skip the cold/warm compile probes")
@@ -422,6 +433,7 @@ def main() -> None:
     t_bench = time.time()
     cores = os.cpu_count() or 1
     rows = []
+    todo = []
     for key, label, deck, overrides, sizes in PROBLEMS:
         if key not in args.rows:
             continue
@@ -432,10 +444,20 @@ def main() -> None:
                     "threads": args.threads, "warm_steps": 1 if args.quick else 2}
             # The step count needs n; the lattice gives about target particles.
             spec["steps"] = args.steps or steps_for(int(target), args.quick)
+            todo.append((key, label, spec))
+    # --row-repeat: every row once, then again (the host's load drifts over minutes: each row
+    # sees all of it); the best run of a row is kept, the median of its rates beside it.
+    runs = {k: [] for k in range(len(todo))}
+    for _ in range(max(1, args.row_repeat)):
+        for k, (key, label, spec) in enumerate(todo):
             res = spawn(spec)
-            rows.append((key, label, res))
-            print(f"  {label:24s} n={res['n']:>7d} {res['n'] * res['steps'] / res['wall']:.3g} particle-steps/s",
-                  file=sys.stderr, flush=True)
+            runs[k].append(res)
+            print(f"  {label:24s} n={res['n']:>7d} {res['n'] * res['steps'] / res['wall']:.3g} particle-steps/s "
+                  f"({res['pairs'] / res['steps'] / res['n']:.1f} neighbours)", file=sys.stderr, flush=True)
+    for k, (key, label, spec) in enumerate(todo):
+        rates = sorted(r["n"] * r["steps"] / r["wall"] for r in runs[k])
+        best = max(runs[k], key=lambda r: r["n"] * r["steps"] / r["wall"])
+        rows.append((key, label, dict(best, rate_median=rates[len(rates) // 2], repeats=len(rates))))
     # Scaling: the 80k 2D row again on 1 thread and on all, interleaved, `repeat` times (the
     # host's other tenants slow a single run by up to 30%): best, median and worst are reported.
     scaling = None
@@ -470,7 +492,7 @@ def main() -> None:
           f"(OMP_WAIT_POLICY {os.environ.get('OMP_WAIT_POLICY', 'PASSIVE')}, GOMP_SPINCOUNT "
           f"{os.environ.get('GOMP_SPINCOUNT', '30000')}: the gsph defaults unless set); "
           f"load average before/after {os.getloadavg()[0]:.2f}")
-    head = ["problem", "N", "steps", "ms/step", "p-steps/s", "pairs/s", "ns/p-step",
+    head = ["problem", "N", "nbrs", "steps", "ms/step", "p-steps/s", "median", "pair-int/s", "ns/pair",
             *[s[:5] for s in STAGES], "B/part", "thr"]
     lines = [head]
     for _, label, r in rows:
@@ -478,8 +500,9 @@ def main() -> None:
         total = r["wall"] + r["output_per_step"] * r["steps"]
         share = [100.0 * r["stages"].get(s, 0.0) / total for s in STAGES[:-1]]
         share.append(100.0 * r["output_per_step"] * r["steps"] / total)
-        lines.append([label, str(r["n"]), str(r["steps"]), f"{1e3 * step:.1f}",
-                      fmt_rate(r["n"] / step), fmt_rate(r["pairs"] / r["wall"]), f"{1e9 * step / r['n']:.0f}",
+        lines.append([label, str(r["n"]), f"{r['pairs'] / r['steps'] / r['n']:.1f}", str(r["steps"]),
+                      f"{1e3 * step:.1f}", fmt_rate(r["n"] / step), fmt_rate(r["rate_median"]),
+                      fmt_rate(r["pairs"] / r["wall"]), f"{1e9 * r['wall'] / r['pairs']:.1f}",
                       *[f"{s:.0f}%" for s in share], f"{r['peak_bytes_per_particle']:.0f}", str(r["threads"])])
     widths = [max(len(row[c]) for row in lines) for c in range(len(head))]
     for i, row in enumerate(lines):
@@ -489,7 +512,9 @@ def main() -> None:
     print("(stages: neighbours, gradients and reconstruction slopes, hydrodynamic rates (Riemann problems and\n"
           " their gather), deviatoric stage, AVSPH predictor-corrector (rates and updates), per-particle\n"
           " updates, ghosts, other = dt and Python; output = one snapshot of every format at the deck's\n"
-          " cadence. pairs = neighbour-list entries. B/part = peak bytes per particle.)")
+          " cadence. nbrs = neighbour-list entries per particle; pair-int/s = entries per second, ns/pair its\n"
+          " inverse (wall time per entry, all threads); median = median p-steps/s over --row-repeat runs, the\n"
+          " row itself the best. B/part = peak bytes per particle.)")
     checks = []
     rate = lambda r: r["n"] * r["steps"] / r["wall"]  # noqa: E731
     median = lambda values: sorted(values)[len(values) // 2]  # noqa: E731
@@ -508,7 +533,7 @@ def main() -> None:
               f"worst): 1 thread {max(r1):.3g} / {median(r1):.3g} / {min(r1):.3g} p-steps/s, {alls[0]['threads']} "
               f"threads {max(rn):.3g} / {median(rn):.3g} / {min(rn):.3g}: {speedup:.2f}x best to best, "
               f"{speedup_median:.2f}x median to median")
-        checks.append((f"{alls[0]['threads']} threads >= 1.7x faster than 1", speedup >= 1.7,
+        checks.append((f"{alls[0]['threads']} threads >= 1.75x faster than 1", speedup >= 1.75,
                        f"{speedup:.2f}x best (median {speedup_median:.2f}x)"))
     if runner:
         loop, bare = rate(runner), runner["n"] * runner["steps"] / runner["bare_wall"]
@@ -538,12 +563,29 @@ def main() -> None:
             growth = (large["wall"] / large["steps"] / large["n"]) / (small["wall"] / small["steps"] / small["n"]) - 1
             checks.append((f"time per particle-step {small['n']} -> {large['n']}: < +25%", growth < 0.25,
                            f"{100 * growth:+.0f}%"))
-    three = [r for k, _, r in rows if k == "3d-o1"]
+    h2 = {k: sorted((r["n"], r) for kk, _, r in rows if kk == k) for k in ("2d-o1-h2", "2d-o2-h2")}
+    if h2["2d-o1-h2"] and not args.quick:
+        r1 = min(h2["2d-o1-h2"], key=lambda t: abs(t[0] - 80e3))[1]
+        checks.append((f"2D order 1 at {r1['n']}, h = 2 dx: >= 0.8e6 p-steps/s", rate(r1) >= 0.8e6,
+                       f"{rate(r1):.3g} best (median {r1['rate_median']:.3g}), {r1['pairs'] / r1['wall']:.3g} "
+                       f"pair interactions/s"))
+        if h2["2d-o2-h2"]:
+            r2 = min(h2["2d-o2-h2"], key=lambda t: abs(t[0] - r1["n"]))[1]
+            ratio = rate(r1) / rate(r2)
+            checks.append((f"2D order 2 at {r2['n']}, h = 2 dx: within 1.5x of order 1's cost", ratio <= 1.5,
+                           f"{ratio:.2f}x best (median {r1['rate_median'] / r2['rate_median']:.2f}x)"))
+    three = sorted((r["n"], r) for k, _, r in rows if k == "3d-o1")
     if three and not args.quick:
-        r3 = max(three, key=lambda r: r["n"])
-        checks.append((f"3D order 1 at {r3['n']}: >= 0.25e6 p-steps/s", rate(r3) >= 0.25e6, f"{rate(r3):.3g}"))
+        r3 = three[-1][1]
+        checks.append((f"3D order 1 at {r3['n']}: >= 0.5e6 p-steps/s", rate(r3) >= 0.5e6,
+                       f"{rate(r3):.3g} best (median {r3['rate_median']:.3g})"))
+        small3 = three[0][1]
+        if small3 is not r3:
+            growth = (small3["n"] * small3["steps"] / small3["wall"]) / rate(r3) - 1
+            checks.append((f"3D time per particle-step {small3['n']} -> {r3['n']}: < +25%", growth < 0.25,
+                           f"{100 * growth:+.0f}%"))
     if checks:
-        print("\ntargets (issue 7):")
+        print("\ntargets (issues 7 and 18):")
         for what, ok, value in checks:
             print(f"  [{'ok' if ok else 'MISSED'}] {what}: {value}")
     if not all(r["finite"] for _, _, r in rows):

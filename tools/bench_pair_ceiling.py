@@ -11,6 +11,7 @@ deviatoric stage three times (stress predictor, acceleration, work and corrector
 fractions compare a whole stage with ONE bare walk, so 100% means the stage costs one walk.
 
     python tools/bench_pair_ceiling.py                       # the 77k 2D Taylor bar, all threads
+    python tools/bench_pair_ceiling.py --h-factor 2          # the same at h = 2 dx (about 45 neighbours)
     python tools/bench_pair_ceiling.py --spacing 0.1e-3 --steps 20 --threads 1
 """
 
@@ -54,7 +55,7 @@ def _kernels():
     return bare_gather
 
 
-def measure(deck: Path, spacing: float, steps: int, threads: int, repeat: int) -> dict:
+def measure(deck: Path, spacing: float, steps: int, threads: int, repeat: int, h_factor: float = 0.0) -> dict:
     import numba
     import numpy as np
 
@@ -63,7 +64,8 @@ def measure(deck: Path, spacing: float, steps: int, threads: int, repeat: int) -
 
     if threads:
         numba.set_num_threads(threads)
-    case = build_case(load_deck(deck, [f"bodies.*.spacing={spacing}"]))
+    overrides = [f"bodies.*.spacing={spacing}"] + ([f"scheme.smoothing_factor={h_factor}"] if h_factor else [])
+    case = build_case(load_deck(deck, overrides))
     stepper = case.stepper(case.initial_particles())
     stepper.refresh_eos()
     for _ in range(2):  # sizes the lists, compiles or loads every stage
@@ -100,11 +102,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--threads", type=int, default=0, help="threads (default: all cores)")
     ap.add_argument("--repeat", type=int, default=5, help="timings of the bare gather (the best is kept)")
+    ap.add_argument("--h-factor", type=float, default=0.0, help="h / dx (scheme.smoothing_factor; default: the deck's)")
     args = ap.parse_args()
     import gsph_cli  # noqa: F401  (first, as in `gsph run`: its thread settings precede NumPy and Numba)
 
-    r = measure(args.deck, args.spacing, args.steps, args.threads, args.repeat)
-    print(f"pair ceiling, {args.deck.name} at {r['n']} particles, {r['entries_per_step']:.0f} entries a step, "
+    r = measure(args.deck, args.spacing, args.steps, args.threads, args.repeat, args.h_factor)
+    print(f"pair ceiling, {args.deck.name} at {r['n']} particles, {r['entries_per_step']:.0f} entries a step "
+          f"({r['entries_per_step'] / r['n']:.1f} a particle), "
           f"{r['threads']} threads:")
     print(f"  bare gather (one walk, the pair's state read, the sums written): {r['ceiling']:.3g} entries/s")
     for k, rate in r["stages"].items():
