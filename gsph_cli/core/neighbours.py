@@ -182,6 +182,51 @@ def entry_geometry(k, i, j, x, h, kernel, d, geo):
         geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
 
 
+@njit(cache=True, inline="always")
+def _listed_geometry(e, j, xi0, xi1, xi2, hi, x, h, kernel, d, geo):
+    """entry_geometry for a listed pair (r > 0: the list leaves coincident pairs out), from i's
+    position and h already in registers: the same arithmetic without the zero branch."""
+    dx0 = xi0 - x[j, 0]
+    r2 = dx0 * dx0
+    dx1 = dx2 = 0.0
+    if d > 1:
+        dx1 = xi1 - x[j, 1]
+        r2 += dx1 * dx1
+    if d > 2:
+        dx2 = xi2 - x[j, 2]
+        r2 += dx2 * dx2
+    r = math.sqrt(r2)
+    r_inv = 1.0 / r
+    geo[e, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (hi + h[j]), d)
+    geo[e, GEO_R] = r
+    geo[e, GEO_N] = dx0 * r_inv
+    if d > 1:
+        geo[e, GEO_N + 1] = dx1 * r_inv
+    if d > 2:
+        geo[e, GEO_N + 2] = dx2 * r_inv
+
+
+@njit(cache=True, inline="always")
+def _list_geometry(i, x, h, kernel, nbr, geo, start, stop):
+    """The geometry of entries start..stop - 1 of i's list. The dimension is made a literal per
+    branch: with it and without entry_geometry's zero branch the loop runs in half the time
+    (3.5M entries, 77k bar at h = 2 dx: 48 -> 23 ms on one thread)."""
+    d = x.shape[1]
+    xi0 = x[i, 0]
+    xi1 = x[i, 1] if d > 1 else 0.0
+    xi2 = x[i, 2] if d > 2 else 0.0
+    hi = h[i]
+    if d == 2:
+        for e in range(start, stop):
+            _listed_geometry(e, nbr[e], xi0, xi1, xi2, hi, x, h, kernel, 2, geo)
+    elif d == 3:
+        for e in range(start, stop):
+            _listed_geometry(e, nbr[e], xi0, xi1, xi2, hi, x, h, kernel, 3, geo)
+    else:
+        for e in range(start, stop):
+            _listed_geometry(e, nbr[e], xi0, xi1, xi2, hi, x, h, kernel, 1, geo)
+
+
 class Cells(NamedTuple):
     """The candidates of a search: each row's cell, each cell's first candidate in sorted
     order, the sorted candidates' rows and (x, h), and each cell's stencil of neighbour cells."""
@@ -228,8 +273,7 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
                 nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
     block[i, n_stencil] = count
-    for e in range(base, base + min(count, limit)):
-        entry_geometry(e, i, nbr[e], x, h, kernel, d, geo)
+    _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
     return count
 
 

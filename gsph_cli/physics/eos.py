@@ -85,7 +85,7 @@ def eos_reference_density(code, par):
     return math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def eos_shock_parameters(code, par, rho, p, c):
     """(a, A) of the linear shock-speed law Us - u = a + A |u* - u| used by the
     two-shock solver (Dukowicz 1985), from the kind's module: a gas takes its local
@@ -101,7 +101,7 @@ def eos_shock_parameters(code, par, rho, p, c):
     return math.nan, math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def eos_is_gas(code):
     """A gas (EosKind.gas): cannot pull, so no tension, e >= 0 and P* floored at 0."""
     if code == IDEAL_GAS:

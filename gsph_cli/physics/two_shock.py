@@ -66,13 +66,13 @@ import math
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _branch_pressure(p, rho, a, big_a, x):
     """p + W x, W = rho (a + A |x|): the shock branch of one side (Dukowicz 1985)."""
     return p + rho * (a + big_a * abs(x)) * x
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r):
     """Star state ``(p_star, u_star)`` of Dukowicz's two-shock approximation.
 
@@ -89,29 +89,22 @@ def two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r):
     jump = u_l - u_r
     dp = p_r - p_l
 
-    # G at the kinks y = -|d| and y = +|d|: one side takes the whole jump there
+    # G at the kinks y = -|d| and y = +|d|: one side takes the whole jump there. Every
+    # choice below is a select, no branch: the signs are random from pair to pair, and the
+    # branches cost the solve 11% (77k Taylor bar, h = 2 dx).
     wl = rho_l * (a_l + big_a_l * abs(jump)) * jump
     wr = rho_r * (a_r + big_a_r * abs(jump)) * jump
-    if jump >= 0.0:
-        g_lo = dp - wl
-        g_hi = dp + wr
-    else:
-        g_lo = dp + wr
-        g_hi = dp - wl
+    closing = jump >= 0.0
+    g_left = dp - wl
+    g_right = dp + wr
+    g_lo = g_left if closing else g_right
+    g_hi = g_right if closing else g_left
 
-    # signs of x_L, x_R on the interval holding the root
-    if g_lo > 0.0:
-        sig_l = 1.0
-        sig_r = -1.0
-    elif g_hi < 0.0:
-        sig_l = -1.0
-        sig_r = 1.0
-    elif jump >= 0.0:
-        sig_l = 1.0
-        sig_r = 1.0
-    else:
-        sig_l = -1.0
-        sig_r = -1.0
+    # signs of x_L, x_R on the interval holding the root: (+, -) if G > 0 at the lower kink,
+    # else (-, +) if G < 0 at the upper one, else both the sign of the jump
+    sig_jump = 1.0 if closing else -1.0
+    sig_l = 1.0 if g_lo > 0.0 else (-1.0 if g_hi < 0.0 else sig_jump)
+    sig_r = -1.0 if g_lo > 0.0 else (1.0 if g_hi < 0.0 else sig_jump)
     q_l = sig_l * m_l
     q_r = sig_r * m_r
 
@@ -120,12 +113,16 @@ def two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r):
     beta = (z_l + z_r) + 2.0 * d * (q_l + q_r)
     gamma = (dp + d * (z_r - z_l)) + (d * d) * alpha
     disc = beta * beta - 4.0 * (alpha * gamma)
-    sq = math.sqrt(disc) if disc > 0.0 else 0.0
-    if beta >= 0.0:
-        den = beta + sq
-        y = -2.0 * gamma / den if den > 0.0 else 0.0
-    else:
-        y = (sq - beta) / (2.0 * alpha) if alpha != 0.0 else 0.0
+    sq = math.sqrt(disc if disc > 0.0 else 0.0)
+    # y = -2 gamma / (beta + sq) for beta >= 0, (sq - beta) / (2 alpha) otherwise; 0 where
+    # that denominator vanishes (one division, its denominator made safe there)
+    upper = beta >= 0.0
+    num = -2.0 * gamma if upper else sq - beta
+    den = beta + sq if upper else 2.0 * alpha
+    solvable = den > 0.0 if upper else alpha != 0.0
+    y = num / (den if solvable else 1.0)
+    if not solvable:
+        y = 0.0
 
     x_l = d - y
     x_r = d + y
