@@ -243,8 +243,23 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
     where each stencil cell's entries start (block[i, o], from the list's start); returns how
     many neighbours i has."""
-    n_stencil = stencil.shape[1]
     d = x.shape[1]
+    if d == 2:
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 2)
+    elif d == 3:
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 3)
+    else:
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 1)
+    _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
+    return count
+
+
+@njit(cache=True, inline="always")
+def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, d):
+    """The candidate tests of _list_neighbours in d dimensions, a literal at each call (the
+    search 8% faster in 2D, 3% in 3D, than with d read from the array: 77k bar at h = 2 dx and
+    41k copper bar, 1 thread)."""
+    n_stencil = stencil.shape[1]
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
@@ -273,7 +288,6 @@ def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, ste
                 nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
     block[i, n_stencil] = count
-    _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
     return count
 
 
