@@ -71,3 +71,39 @@ def test_second_order_dissipates_far_less(runs):
     high = runs["paper o1"][1]["energy_budget"]["fractions"]["numerical_dissipation"]
     low = runs["hancock"][1]["energy_budget"]["fractions"]["numerical_dissipation"]
     assert 0.0 < low < high / 3.0
+
+
+def test_energy_parts_are_the_plain_sums_on_any_thread_count():
+    """The jitted one-pass sums against the definitions, over several blocks, a gas and a
+    solid mixed (the gas's tau carries no shear energy), the same bits on 1 and 2 threads."""
+    import numba
+
+    from gsph_cli.analysis.energy import energy_parts
+    from gsph_cli.core.state import BLOCK, Particles
+
+    rng = np.random.default_rng(7)
+    n, d = 2 * BLOCK + 37, 3
+    tau = rng.normal(size=(n, 3, 3)) * 1e8
+    tau = 0.5 * (tau + tau.transpose(0, 2, 1))
+    p = Particles(x=rng.random((n, d)), v=rng.normal(size=(n, d)) * 100.0, rho=rng.uniform(1e3, 9e3, n),
+                  e=rng.uniform(0.0, 1e5, n), h=np.full(n, 1e-3), m=rng.uniform(1e-6, 2e-6, n),
+                  p=np.zeros(n), c=np.ones(n), mat=rng.integers(0, 2, n).astype(np.int32),
+                  body=np.zeros(n, np.int32), pid=np.arange(n, dtype=np.int64), h0=np.full(n, 1e-3), tau=tau,
+                  eps_p=np.zeros(n), w_p=rng.uniform(0.0, 1e3, n), w_dev=rng.uniform(-10.0, 10.0, n))
+    g_of = np.array([0.0, 45e9])  # material 0 a gas, 1 a solid
+    g = g_of[p.mat]
+    solid = g > 0.0
+    want = (0.5 * np.sum(p.m * (p.v ** 2).sum(axis=1)), np.sum(p.m * p.e), np.sum(p.m * p.w_p),
+            np.sum((p.m * (tau ** 2).sum(axis=(1, 2)))[solid] / (4.0 * g[solid] * p.rho[solid])),
+            np.sum(p.m * p.w_dev))
+    threads = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = energy_parts(p, g_of)
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = energy_parts(p, g_of)
+    finally:
+        numba.set_num_threads(threads)
+    assert one == two
+    np.testing.assert_allclose(one, want, rtol=1e-13)
+    assert want[3] > 0.0 and abs(want[3] - np.sum(p.m * (tau ** 2).sum(axis=(1, 2)) / (4.0 * 45e9 * p.rho))) > 0.1 * want[3]

@@ -15,26 +15,55 @@ AVSPH has no separate deviatoric stage: its deviatoric work is not split off (ze
 """
 
 import numpy as np
+from numba import njit, prange
 
-from gsph_cli.core.state import Particles
+from gsph_cli.core.state import BLOCK, Particles
+
+
+@njit(cache=True, parallel=True)
+def _energy_sums(m, v, e, w_p, tau, rho, w_dev, mat, shear_modulus, out):
+    """Per block of BLOCK particles: m v.v / 2, m e, m w_p, m tau:tau / (4 G rho) where G > 0,
+    m w_dev, in out[block]. One pass over the state, each field read once; the blocks are
+    fixed by n and summed in order by the caller, so the sums do not depend on the threads."""
+    n = m.shape[0]
+    d = v.shape[1]
+    for blk in prange(out.shape[0]):
+        kin = 0.0
+        internal = 0.0
+        plastic = 0.0
+        shear = 0.0
+        dev = 0.0
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            vv = 0.0
+            for a in range(d):
+                vv += v[i, a] * v[i, a]
+            kin += m[i] * vv
+            internal += m[i] * e[i]
+            plastic += m[i] * w_p[i]
+            dev += m[i] * w_dev[i]
+            g = shear_modulus[mat[i]]
+            if g > 0.0:
+                tt = 0.0
+                for a in range(3):
+                    for b in range(3):
+                        tt += tau[i, a, b] * tau[i, a, b]
+                shear += m[i] * tt / (4.0 * g * rho[i])
+        out[blk, 0] = 0.5 * kin
+        out[blk, 1] = internal
+        out[blk, 2] = plastic
+        out[blk, 3] = shear
+        out[blk, 4] = dev
 
 
 def energy_parts(p: Particles, shear_modulus: np.ndarray) -> tuple[float, float, float, float, float]:
     """(kinetic, internal, plastic work, elastic shear energy, deviatoric work) of the state [J].
-    Plain sums, not np.dot: a BLAS call may start threads (gsph_cli/__init__.py); the method
-    a.sum(), the same reduction as np.sum(a) without its Python wrapper (the run loop records
-    these every step)."""
-    kinetic = 0.5 * float((p.m * np.einsum("ij,ij->i", p.v, p.v)).sum())
-    internal = float((p.m * p.e).sum())
-    plastic = float((p.m * p.w_p).sum())
-    shear = 0.0  # the sum of nothing (no material has strength: not even the gather of g)
-    g = shear_modulus[p.mat] if (shear_modulus > 0.0).any() else None
-    if g is not None and (solid := g > 0.0).any():
-        # all solid: the arrays themselves, the same numbers in the same order as masked copies
-        tau, m, g, rho = (p.tau, p.m, g, p.rho) if solid.all() else (p.tau[solid], p.m[solid], g[solid],
-                                                                       p.rho[solid])
-        shear = float((m * np.einsum("ijk,ijk->i", tau, tau) / (4.0 * g * rho)).sum())
-    return kinetic, internal, plastic, shear, float((p.m * p.w_dev).sum())
+    Jitted, in one pass: the history takes a row every step, and after a step, whose neighbour
+    lists have streamed through the caches, NumPy's passes (one per field and product) cost
+    2.6 ms of the 77k bar's 61 ms step (tools/profile_run_loop.py)."""
+    out = np.zeros(((p.n + BLOCK - 1) // BLOCK, 5))
+    _energy_sums(p.m, p.v, p.e, p.w_p, p.tau, p.rho, p.w_dev, p.mat, shear_modulus, out)
+    kinetic, internal, plastic, shear, deviatoric = (float(s) for s in out.sum(axis=0))
+    return kinetic, internal, plastic, shear, deviatoric
 
 
 def numerical_dissipation(internal: float, plastic: float, shear: float, start: tuple) -> float:
