@@ -62,8 +62,7 @@ def energy_parts(p: Particles, shear_modulus: np.ndarray) -> tuple[float, float,
     2.6 ms of the 77k bar's 61 ms step (tools/profile_run_loop.py)."""
     out = np.zeros(((p.n + BLOCK - 1) // BLOCK, 5))
     _energy_sums(p.m, p.v, p.e, p.w_p, p.tau, p.rho, p.w_dev, p.mat, shear_modulus, out)
-    kinetic, internal, plastic, shear, deviatoric = (float(s) for s in out.sum(axis=0))
-    return kinetic, internal, plastic, shear, deviatoric
+    return tuple(float(s) for s in out.sum(axis=0))
 
 
 def numerical_dissipation(internal: float, plastic: float, shear: float, start: tuple) -> float:
