@@ -170,10 +170,15 @@ def _check(deck: dict, args, err: Console) -> int:
         console.print(f"  body {name!r}: {int((p.body == b).sum())} particles")
     threads = _default_threads(args, p.n)
     est = estimate_run(deck, dt)
+    # What the time after the trial was taken from: nothing, the preview, or the trial's last dt.
+    coarser = f"preview at {est.preview_coarsening:.2g}x the spacing"
+    source = ("" if est.whole_run else
+              f" and the trial's last dt for the time left (no {coarser}: {est.no_preview})" if est.no_preview else
+              f" and the dt over the run from a {coarser} ({est.trial_steps:.3g} steps at the trial's last dt)")
     console.print(f"  {p.n} particles; first dt {dt:.3g} s; about {est.steps:.3g} steps and {est.seconds:.2g} s "
                   f"on {threads} thread(s) once compiled ({est.stepping_seconds:.2g} s stepping, "
                   f"{est.output_seconds:.2g} s writing {est.snapshots} snapshots; from {TRIAL_STEPS} trial steps "
-                  f"through the run loop); output to {case.output.dir}")
+                  f"through the run loop{source}); output to {case.output.dir}")
     return EXIT_OK
 
 

@@ -1,15 +1,18 @@
 """gsph check describes the case and estimates its steps and wall time from a trial of its first
 steps through the run loop."""
 
+import math
 import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gsph_cli.analysis.run_reader import RunReader
 from gsph_cli.cli import main
-from gsph_cli.runner.estimate import snapshot_count
+from gsph_cli.runner import estimate
+from gsph_cli.runner.estimate import PREVIEW_COARSENING, PREVIEW_SECONDS, preview_coarsening, snapshot_count, steps_after
 
 DECKS = Path(__file__).resolve().parent.parent / "decks"
 
@@ -68,3 +71,92 @@ def test_check_names_an_rz_solid_and_its_stages(tmp_path, capsys):
     assert "geometry axisymmetric (r, z)" in out and "time integration hancock" in out
     assert "stages: hydrodynamic + deviatoric (strength)" in out and "the axis mirror" in out
     assert "copper (mie_gruneisen, von_mises)" in out
+
+
+def test_steps_after_follow_the_preview_dt_in_proportion():
+    """A preview at twice the spacing whose dt halves at t = 1 (0.02 until then, 0.01 after,
+    to t = 2): a run at dt0 = 0.01 at t0 = 0.5 has 0.5 / 0.01 + 1 / 0.005 = 250 steps left."""
+    t = np.concatenate([np.arange(1, 51) * 0.02, 1.0 + np.arange(1, 101) * 0.01])
+    dt = np.diff(t, prepend=0.0)
+    assert steps_after(t, dt, 0.5, 0.01) == pytest.approx(250.0)
+
+
+def test_preview_coarsening_keeps_the_preview_short():
+    assert preview_coarsening(1.0, 2) == PREVIEW_COARSENING
+    # Cost ~ spacing^-(d + 1): 81 PREVIEW_SECONDS of 3D stepping are previewed at 3x.
+    assert preview_coarsening(81 * PREVIEW_SECONDS, 3) == pytest.approx(3.0)
+
+
+SLAB = """
+[case]
+name = "slab"
+dimension = 1
+t_end = 0.3
+
+[scheme]
+riemann = "exact"
+reconstruction = 1
+kernel = "gaussian"
+
+[materials.gas]
+eos = { kind = "ideal_gas", gamma = 1.4 }
+
+[[bodies]]
+name = "slab"
+material = "gas"
+shape = { kind = "box", min = [0.1], max = [0.6] }
+spacing = 0.005
+density = 1.0
+pressure = 0.007142857142857143  # c0 = 0.1
+velocity = [-1.0]
+
+[[walls]]
+point = [0.0]
+normal = [1.0]
+
+[output]
+dir = "out"
+every = 0.0
+"""
+
+
+def test_estimate_sees_the_time_step_fall_after_the_trial(tmp_path, monkeypatch):
+    """A gas slab at u = 10 c0 flies to a wall for 0.1 and is stopped by it: behind the
+    reflected shock (Rankine-Hugoniot: shock Mach M with M - 1/M = (gamma + 1) u / (2 c0)) the
+    gas is 5.8 times as dense and 5.4 times as hot in c, and the CFL step falls from
+    cfl h / (c0 + u) to cfl h (rho0 / rho1) / c1, 0.35 of it, long after a 20-step trial. The
+    estimate follows the preview to within 10% of that count; the trial's dt alone says half."""
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import load_deck
+
+    monkeypatch.setattr(estimate, "TRIAL_SECONDS", 0.0)  # the 20 steps only
+    path = tmp_path / "slab.toml"
+    path.write_text(SLAB)
+    deck = load_deck(path)
+    case = build_case(deck)
+    stepper = case.stepper(case.initial_particles(), reorder=False)
+    stepper.refresh_eos()
+    est = estimate.estimate_run(deck, stepper.stable_dt())
+
+    gamma, c0, u, h, cfl, t_hit, t_end = 1.4, 0.1, 1.0, 1.2 * 0.005, 0.3, 0.1, 0.3
+    m = 0.5 * (gamma + 1) * u / c0
+    mach = 0.5 * (m + math.sqrt(m * m + 4.0))
+    compression = (gamma + 1) * mach**2 / ((gamma - 1) * mach**2 + 2)
+    c1 = c0 * math.sqrt((2 * gamma * mach**2 - (gamma - 1)) * ((gamma - 1) * mach**2 + 2)) / ((gamma + 1) * mach)
+    steps = t_hit / (cfl * h / (c0 + u)) + (t_end - t_hit) / (cfl * h / (compression * c1))
+    assert est.preview_coarsening == PREVIEW_COARSENING and not est.no_preview
+    assert abs(est.steps / steps - 1.0) < 0.1
+    assert est.trial_steps < 0.6 * steps
+
+
+def test_check_reports_a_preview_the_deck_refuses(tmp_path, monkeypatch, capsys):
+    """At 200x the spacing the slab (0.5 long) would hold no particle: the deck refuses the
+    preview and the time left is taken at the trial's last dt, as the check says."""
+    monkeypatch.setattr(estimate, "TRIAL_SECONDS", 0.0)
+    monkeypatch.setattr(estimate, "PREVIEW_COARSENING", 200.0)
+    path = tmp_path / "slab.toml"
+    path.write_text(SLAB)
+    assert main(["check", str(path)]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert ("the trial's last dt for the time left (no preview at 2e+02x the spacing: the deck refuses "
+            "that spacing (bodies.0.spacing: is larger than the box") in out
