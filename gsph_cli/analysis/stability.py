@@ -1,9 +1,10 @@
 """The measures of the extremes in decks/stability/ (tools/stability_suite.py prints them).
 
 Each case is measured against its exact solution: Toro's Riemann problems by the integral L1
-norm over -0.4 < x < 0.4 (analysis.errors), Noh's implosion by its post-shock plateau, the
-2D point blast by the radius and height of its azimuthally averaged density peak against the
-Sedov-Taylor solution, the solid impact by the Hugoniot pressure.
+norm over -0.4 < x < 0.4 (analysis.errors), Noh's implosion by its post-shock plateau (the
+cylindrical one in rz also by its shock radius and pre-shock compression), the 2D point blast
+by the radius and height of its azimuthally averaged density peak against the Sedov-Taylor
+solution, the solid impact by the Hugoniot pressure.
 """
 
 from pathlib import Path
@@ -30,6 +31,9 @@ GAMMA = 1.4
 SEDOV_XI0 = 1.004  # Sedov-Taylor constant of the cylindrical blast, gamma = 1.4 (R = xi0 (E t^2 / rho)^(1/4))
 SEDOV_PEAK = (GAMMA + 1.0) / (GAMMA - 1.0)  # the strong-shock density ratio, 6
 NOH_DENSITY = 4.0  # Noh's post-shock density, gamma = 5/3
+NOH_RZ_DENSITY = 16.0  # cylindrical: ((gamma + 1) / (gamma - 1))^2, tests/test_noh_rz.py derives it
+NOH_RZ_SPEED = 1.0 / 3.0  # the cylindrical shock's speed D = (gamma - 1) / 2
+NOH_RZ_PRESHOCK = (0.25, 0.35)  # radii of the pre-shock check at t = 0.6 (shock 0.2, free surface 0.4)
 ALUMINIUM = (2785.0, 5328.0, 1.338)  # rho0, c0, s of decks/stability/impact_5kms.toml
 
 
@@ -109,6 +113,30 @@ def noh_plateau(p, t: float) -> tuple[float, float]:
     return float(rho.mean()), float(np.max(np.abs(rho / NOH_DENSITY - 1.0)))
 
 
+def noh_rz_shock_radius(p) -> float:
+    """Where v_r crosses -1/2, half the inflow speed: the mean of the outermost radius moving
+    slower and the innermost moving faster (the velocity jump, whatever the density's error)."""
+    r, fast = p.x[:, 0], p.v[:, 0] < -0.5
+    return 0.5 * (float(r[~fast].max()) + float(r[fast].min()))
+
+
+def noh_rz_preshock_error(p, t: float) -> float:
+    """Largest relative deviation from rho = 1 + t / r (the converging cold flow) over
+    NOH_RZ_PRESHOCK."""
+    r = p.x[:, 0]
+    ahead = (r > NOH_RZ_PRESHOCK[0]) & (r < NOH_RZ_PRESHOCK[1])
+    return float(np.max(np.abs(p.rho[ahead] / (1.0 + t / r[ahead]) - 1.0)))
+
+
+def noh_rz_plateau(p, t: float, inner: float = 0.3, outer: float = 0.8) -> tuple[float, float]:
+    """(mean, largest relative deviation from 16) of the density between `inner` and `outer` of
+    the exact shock radius D t: the plateau away from the axis's wall-heating dip."""
+    r = p.x[:, 0]
+    inside = (r > inner * NOH_RZ_SPEED * t) & (r < outer * NOH_RZ_SPEED * t)
+    rho = p.rho[inside]
+    return float(rho.mean()), float(np.max(np.abs(rho / NOH_RZ_DENSITY - 1.0)))
+
+
 def measure(name: str, p, result, spacing: float = 0.01) -> str:
     """The error against the exact solution (or the physical check) of one case, as text;
     `spacing`, the run's, sets the width of the point blast's rings."""
@@ -122,6 +150,14 @@ def measure(name: str, p, result, spacing: float = 0.01) -> str:
         mean, worst = noh_plateau(p, result.time)
         return (f"plateau rho {mean:.3f} (exact 4, worst {100 * worst:.1f}%), "
                 f"rho at x=0 {p.rho[np.argmin(np.abs(x))]:.3f} (wall heating)")
+    if name == "noh_rz":
+        if result.status != "completed":  # the windows are set for t = 0.6
+            return "-"
+        mean, worst = noh_rz_plateau(p, result.time)
+        shock = noh_rz_shock_radius(p)
+        ahead = noh_rz_preshock_error(p, result.time)
+        return (f"plateau rho {mean:.2f} (exact 16, worst {100 * worst:.0f}%), shock r {shock:.4f} "
+                f"(exact {NOH_RZ_SPEED * result.time:.4f}), pre-shock {100 * ahead:.1f}%")
     if name == "sedov_2d":
         r, peak = sedov_peak(p, spacing)
         return (f"peak rho {peak:.2f} (exact {SEDOV_PEAK:g}) at r {r:.4f} "

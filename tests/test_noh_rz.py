@@ -1,0 +1,84 @@
+"""Noh's cylindrical implosion in axisymmetric (r, z) geometry (decks/stability/noh_rz.toml)
+against its exact solution (Noh 1987), at 80 particles across the radius.
+
+The exact answer, gamma = 5/3, rho0 = 1, inflow speed 1, P0 = 0. Ahead of the shock the cold gas
+coasts, v_r = -1, and the continuity equation drho/dt + (1/r) d(r rho v_r)/dr = 0 has the
+solution rho = rho0 (1 + t / r): drho/dt = rho0 / r, and (1/r) d(-rho0 (r + t))/dr = -rho0 / r.
+Behind a shock moving out at D the gas is at rest. In the shock's frame the gas enters at D + 1
+with the pre-shock density rho1 = rho0 (1 + 1 / D) (r = D t) and leaves at D with rho2:
+  mass      rho1 (D + 1) = rho2 D
+  momentum  P2 = rho1 (D + 1) * 1 = rho2 D
+  energy    e2 = 1/2 (the inflow's kinetic energy per unit mass, as e2 = u^2 / 2 for any strong shock)
+and a strong shock compresses by rho2 / rho1 = (gamma + 1) / (gamma - 1) = 4, so (D + 1) / D = 4:
+D = 1/3 = (gamma - 1) / 2, rho1 = 4 rho0, rho2 = 16 rho0 = rho0 ((gamma + 1) / (gamma - 1))^2,
+P2 = 16/3, and (gamma - 1) rho2 e2 = 16/3 agrees. At t = 0.6 the shock is at r = 0.2.
+
+AVSPH (Monaghan's viscosity, which in rz has no hoop counterpart, core.avsph) passes without a
+hoop viscosity: the pre-shock flow has v_ij = 0 for every pair, so a pair viscosity leaves it cold
+as it is exactly (a hoop term -alpha c h v_r / r + beta h^2 (v_r / r)^2 would heat it, the
+classic pre-shock heating of Noh's problem); measured at 40, 53 and 80 across, plateau mean 13.85,
+14.40, 15.51 (-13%, -10%, -3%: it converges, the axis's wall-heating dip spanning a fixed number of
+smoothing lengths), shock 1.2, 0.9, 0.45 spacings outside D t, pre-shock within 2.0%, 0.4%, 0.001%.
+Hence the tolerances at 80 across: the plateau's mean within 5%, each particle within 35% (the
+measured 32% is the ringing Monaghan's viscosity leaves behind the shock, densities up to 21 at
+0.13-0.17; the planar Noh's AVSPH plateau, 1D, is 5.37 against 4), the shock within 1 spacing,
+the pre-shock density within 1%.
+
+GSPH fails it (xfail), for two reasons. (1) At the deck's cfl 0.3 the step collapses (t = 0.12 at
+first order, 0.06 at second; 40 across: 0.23, 0.11): the first ring, held near its exact r = dx/8
+(h / 8) with an oscillating v_r, drifts onto the axis, and a CFL step, set by h and not by r,
+carries it across (40 across: r 2.4e-5, v_r -0.34, dt 1.1e-3, 15 times r); the axis's reflection turns v_r outward and the hoop term -rho v_r / r then
+empties it. cfl 0.1 finishes (except first order at 80 across, stopped at t = 0.43). (2) There
+the plateau is 10.8 at first order (40 and 53 across) and 12.2, 11.7, 12.0 at second (40, 53, 80
+across), -32% and -25%, not converging, with the shock 0.018-0.037 out: the continuity density,
+the only one rz allows, under-compresses a strong shock on a 2D lattice. Not the rz terms: the
+planar Noh along z (40 per unit, cfl 0.1, a wall at z = 0) gives 2.93 / 3.17 against 4 in rz and
+2.76 / 3.29 in 2D cartesian with walls and the continuity density (1D: 3.0 / 3.9; the 2D
+summation density: 5.17 / 5.21).
+"""
+
+import numpy as np
+import pytest
+
+from gsph_cli.analysis.stability import (DECKS, NOH_RZ_DENSITY, NOH_RZ_SPEED, noh_rz_plateau, noh_rz_preshock_error,
+                                         noh_rz_shock_radius, run)
+from gsph_cli.deck import load_deck
+
+DECK = DECKS / "noh_rz.toml"
+SPACING = load_deck(DECK)["bodies"][0]["spacing"]
+GSPH_FAILS = pytest.mark.xfail(strict=True, reason="GSPH in rz: the first ring crosses the axis at cfl 0.3, and the "
+                                                   "continuity density under-compresses (module docstring)")
+
+
+@pytest.mark.parametrize("overrides", [
+    pytest.param(["scheme.kind=avsph"], id="avsph"),
+    pytest.param(["scheme.reconstruction=1"], id="gsph o1", marks=GSPH_FAILS),
+    pytest.param(["scheme.reconstruction=2"], id="gsph o2", marks=GSPH_FAILS),
+    pytest.param(["scheme.reconstruction=2", "scheme.cfl=0.1"], id="gsph o2 cfl 0.1", marks=GSPH_FAILS),
+])
+def test_noh_rz_against_exact(overrides):
+    """The plateau between 0.3 and 0.8 of D t (away from the axis's wall heating), the shock
+    radius (where v_r crosses -1/2) and the pre-shock rho = 1 + t / r at 0.25 < r < 0.35."""
+    p, result = run(DECK, overrides)
+    assert result.status == "completed", result.diagnosis
+    t = result.time
+    mean, worst = noh_rz_plateau(p, t)
+    assert abs(mean / NOH_RZ_DENSITY - 1.0) < 0.05 and worst < 0.35
+    assert abs(noh_rz_shock_radius(p) - NOH_RZ_SPEED * t) < SPACING
+    assert noh_rz_preshock_error(p, t) < 0.01
+
+
+def test_noh_rz_measures_on_the_exact_profile():
+    """The measures read the exact solution back: a lattice carrying the exact density and
+    velocity at t = 0.6 gives the plateau 16, the shock at D t to a lattice step, no pre-shock
+    error."""
+    from types import SimpleNamespace
+    t = 0.6
+    r = np.arange(0.001, 0.4, 0.002)
+    shocked = r < NOH_RZ_SPEED * t
+    rho = np.where(shocked, NOH_RZ_DENSITY, 1.0 + t / r)
+    v = np.stack([np.where(shocked, 0.0, -1.0), np.zeros_like(r)], axis=1)
+    p = SimpleNamespace(x=np.stack([r, np.zeros_like(r)], axis=1), v=v, rho=rho)
+    assert noh_rz_plateau(p, t) == (NOH_RZ_DENSITY, 0.0)
+    assert abs(noh_rz_shock_radius(p) - NOH_RZ_SPEED * t) < 0.002
+    assert noh_rz_preshock_error(p, t) < 1e-12
