@@ -14,15 +14,17 @@ summation density of the gases (the default) against the paper's continuity dens
     python tools/stability_suite.py --study sedov   # 2D blast at three resolutions, both orders
     python tools/stability_suite.py --study sedov --fine   # and at 0.0025 (about ten minutes more)
     python tools/stability_suite.py --study noh     # Noh's plateau
+    python tools/stability_suite.py --study noh_rz  # cylindrical Noh in rz, 40 to 80 across, every scheme
 """
 
 import argparse
 from pathlib import Path
 
 from gsph_cli.analysis.errors import riemann_l1
-from gsph_cli.analysis.stability import (DECKS, NOH_DENSITY, SEDOV_PEAK, TORO, measure, noh_plateau, positive,
-                                         riemann_errors, run, sedov_energy_overrides, sedov_peak, sedov_radius,
-                                         spacing_overrides)
+from gsph_cli.analysis.stability import (DECKS, NOH_DENSITY, NOH_RZ_DENSITY, NOH_RZ_SPEED, SEDOV_PEAK, TORO, measure,
+                                         noh_plateau, noh_rz_plateau, noh_rz_preshock_error, noh_rz_shock_radius,
+                                         positive, riemann_errors, run, sedov_energy_overrides, sedov_peak,
+                                         sedov_radius, spacing_overrides)
 from gsph_cli.deck import load_deck
 
 SOD = Path(__file__).resolve().parent.parent / "decks" / "sod.toml"
@@ -119,6 +121,27 @@ def noh_study() -> list[tuple]:
     return rows
 
 
+def noh_rz_study() -> list[tuple]:
+    deck = DECKS / "noh_rz.toml"
+    variants = {"AVSPH (1,1)": VARIANTS["AVSPH (1,1)"], "GSPH o1": ["scheme.reconstruction=1"],
+                "GSPH o2": ["scheme.reconstruction=2"], "GSPH o1 cfl 0.1": ["scheme.reconstruction=1", "scheme.cfl=0.1"],
+                "GSPH o2 cfl 0.1": ["scheme.reconstruction=2", "scheme.cfl=0.1"]}
+    rows = []
+    for factor in (2.0, 1.5, 1.0):  # 40, 53, 80 across (the spacing divides the period of z)
+        spacing = spacing_overrides(deck, factor)
+        dr = load_deck(deck, spacing)["bodies"][0]["spacing"]
+        for variant, overrides in variants.items():
+            p, result = run(deck, spacing + overrides)
+            row = [f"{1.0 / dr:.0f}", variant, status_of(result)]
+            if result.status == "completed":
+                mean, worst = noh_rz_plateau(p, result.time)
+                shock = (noh_rz_shock_radius(p) - NOH_RZ_SPEED * result.time) / dr
+                row += [f"{mean:.2f}", f"{100 * worst:.0f}%", f"{shock:+.2f}",
+                        f"{100 * noh_rz_preshock_error(p, result.time):.2f}%"]
+            rows.append(tuple(row + ["-"] * (7 - len(row))))
+    return rows
+
+
 STUDIES = {
     "toro": ("Toro's tests (400 per unit, L1 over |x| < 0.4)",
              ("test", "density", "order", "status", "L1(rho)", "per-particle mean", "L1(u)", "L1(P)",
@@ -132,6 +155,10 @@ STUDIES = {
               sedov_study),
     "noh": (f"Noh, t = 0.6: plateau 0.25-0.8 of the shock radius (exact {NOH_DENSITY:g})",
             ("density", "order", "status", "mean rho", "worst deviation"), noh_study),
+    "noh_rz": (f"Noh cylindrical in rz, t = 0.6: plateau 0.3-0.8 of D t (exact {NOH_RZ_DENSITY:g}), the shock "
+               f"(v_r = -1/2) against D t, pre-shock rho against 1 + t/r at 0.25-0.35",
+               ("across", "variant", "status", "mean rho", "worst deviation", "shock - D t (spacings)",
+                "pre-shock"), noh_rz_study),
 }
 
 
