@@ -13,28 +13,30 @@ and a strong shock compresses by rho2 / rho1 = (gamma + 1) / (gamma - 1) = 4, so
 D = 1/3 = (gamma - 1) / 2, rho1 = 4 rho0, rho2 = 16 rho0 = rho0 ((gamma + 1) / (gamma - 1))^2,
 P2 = 16/3, and (gamma - 1) rho2 e2 = 16/3 agrees. At t = 0.6 the shock is at r = 0.2.
 
-AVSPH (Monaghan's viscosity, which in rz has no hoop counterpart, core.avsph) passes without a
-hoop viscosity: the pre-shock flow has v_ij = 0 for every pair, so a pair viscosity leaves it cold
-as it is exactly (a hoop term -alpha c h v_r / r + beta h^2 (v_r / r)^2 would heat it, the
-classic pre-shock heating of Noh's problem); measured at 40, 53 and 80 across, plateau mean 13.85,
-14.40, 15.51 (-13%, -10%, -3%: it converges, the axis's wall-heating dip spanning a fixed number of
-smoothing lengths), shock 1.2, 0.9, 0.45 spacings outside D t, pre-shock within 2.0%, 0.4%, 0.001%.
-Hence the tolerances at 80 across: the plateau's mean within 5%, each particle within 35% (the
-measured 32% is the ringing Monaghan's viscosity leaves behind the shock, densities up to 21 at
-0.13-0.17; the planar Noh's AVSPH plateau, 1D, is 5.37 against 4), the shock within 1 spacing,
-the pre-shock density within 1%.
+AVSPH (Monaghan's viscosity, which in rz has no hoop counterpart, core.avsph) passes without a hoop
+viscosity: the pre-shock flow has v_ij = 0 for every pair, so a pair viscosity leaves it cold as it
+is exactly (a hoop term -alpha c h v_r / r + beta h^2 (v_r / r)^2 would heat it, the classic
+pre-shock heating of Noh's problem); measured at 40, 53 and 80 across, plateau mean 13.85, 14.40,
+15.51 (-13%, -10%, -3%: it converges; the deficit is the axis's wall heating, e = 0.69 at r = 0.03
+at 40 across, 0.61 at 80, against 0.5), shock 1.2, 0.9, 0.45 spacings outside D t, pre-shock within
+2.0%, 0.4%, 0.001%. Hence the tolerances at 80 across: the plateau's mean within 5%, each particle
+within 35% (the measured 32% is the ringing Monaghan's viscosity leaves behind the shock, densities
+up to 21 at 0.13-0.17; the planar Noh's AVSPH plateau, 1D, is 5.37 against 4), the shock within 1
+spacing, the pre-shock density within 1%.
 
 GSPH fails it (xfail), for two reasons. (1) At the deck's cfl 0.3 the step collapses (t = 0.12 at
 first order, 0.06 at second; 40 across: 0.23, 0.11): the first ring, held near its exact r = dx/8
-(h / 8) with an oscillating v_r, drifts onto the axis, and a CFL step, set by h and not by r,
-carries it across (40 across: r 2.4e-5, v_r -0.34, dt 1.1e-3, 15 times r); the axis's reflection turns v_r outward and the hoop term -rho v_r / r then
-empties it. cfl 0.1 finishes (except first order at 80 across, stopped at t = 0.43). (2) There
-the plateau is 10.8 at first order (40 and 53 across) and 12.2, 11.7, 12.0 at second (40, 53, 80
-across), -32% and -25%, not converging, with the shock 0.018-0.037 out: the continuity density,
-the only one rz allows, under-compresses a strong shock on a 2D lattice. Not the rz terms: the
-planar Noh along z (40 per unit, cfl 0.1, a wall at z = 0) gives 2.93 / 3.17 against 4 in rz and
-2.76 / 3.29 in 2D cartesian with walls and the continuity density (1D: 3.0 / 3.9; the 2D
-summation density: 5.17 / 5.21).
+(about h / 7) with an oscillating v_r, drifts onto the axis, and a CFL step, set by h and not by r,
+carries it across (40 across: r 2.4e-5, v_r -0.34, dt 1.1e-3, 15 times r); the axis's reflection
+turns v_r outward and the hoop term -rho v_r / r then empties it. cfl 0.1 finishes (except first
+order at 80 across, stopped at t = 0.43). (2) There the plateau is 10.8 at first order (40 and 53
+across) and 12.2, 11.7, 12.0 at second (40, 53, 80 across), -32% and -25%, not converging, with the
+shock 0.018-0.037 out: the continuity density, the only one rz allows, under-compresses a strong
+shock on a 2D lattice. Not the rz terms: the planar Noh along z (40 per unit, cfl 0.1, a wall
+at z = 0) gives 2.93 / 3.17 against 4 in rz and 2.76 / 3.29 in 2D cartesian with walls and the
+continuity density (1D: 3.0 / 3.9; the 2D summation density: 5.17 / 5.21); at half the spacing,
+second order, 3.02 with the continuity density (no better), 4.13 with the summation density, 3.96
+with AVSPH.
 """
 
 import numpy as np

@@ -123,9 +123,8 @@ def noh_study() -> list[tuple]:
 
 def noh_rz_study() -> list[tuple]:
     deck = DECKS / "noh_rz.toml"
-    variants = {"AVSPH (1,1)": VARIANTS["AVSPH (1,1)"], "GSPH o1": ["scheme.reconstruction=1"],
-                "GSPH o2": ["scheme.reconstruction=2"], "GSPH o1 cfl 0.1": ["scheme.reconstruction=1", "scheme.cfl=0.1"],
-                "GSPH o2 cfl 0.1": ["scheme.reconstruction=2", "scheme.cfl=0.1"]}
+    variants = dict(VARIANTS)  # and GSPH at cfl 0.1, where its runs finish
+    variants.update({f"{name} cfl 0.1": VARIANTS[name] + ["scheme.cfl=0.1"] for name in ("GSPH o1", "GSPH o2")})
     rows = []
     for factor in (2.0, 1.5, 1.0):  # 40, 53, 80 across (the spacing divides the period of z)
         spacing = spacing_overrides(deck, factor)
