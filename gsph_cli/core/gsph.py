@@ -70,10 +70,8 @@ class GodunovStepper(Stepper):
             density_stage(n, st, self.mt, pairs, self.summed, s.kernel, self.ghost_rows)
             t0 = self.times.add("density", t0)
         grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)  # V_j; eq 21; hancock: t + dt/2
-        self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20
+        self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20, the update of eq 28
         t0 = self.times.add("hydrodynamic", t0)
-        hydrodynamic_update(n, dt, st, self.rates, s.conservative_energy, self.rz)  # eq 28
-        t0 = self.times.add("update", t0)
         if self.strength:  # section 6.2, at rho~
             self._refresh(st.v, "vector")
             self._refresh(st.rho)
@@ -122,7 +120,7 @@ class GodunovStepper(Stepper):
         return grads, half, self.times.add("gradients", t0)
 
     def _hydrodynamic_stage(self, st: State, pairs: Pairs, dt: float, grads: Gradients, half: HalfStep) -> None:
-        """The pairs' Riemann problems, then the rates of eq (20)."""
+        """The pairs' Riemann problems, the rates of eq (20), then v~, e~, rho~ (eq 28)."""
         if self.star.shape[0] < pairs.nbr.shape[0]:
             self.star = np.empty((pairs.nbr.shape[0], self.star.shape[1]))
         hydrodynamic_stage(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star, self.rates)

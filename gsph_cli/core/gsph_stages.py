@@ -16,7 +16,7 @@ from gsph_cli.core.density import summation_density, volume_smoothing_length
 from gsph_cli.core.deviatoric import areas, volumes
 from gsph_cli.core.ghosts import refresh_gradient, refresh_scalar, refresh_vector
 from gsph_cli.core.hydro import godunov_rates, pair_riemann, sph_gradients
-from gsph_cli.core.integrate import end_of_step_update, update_pressure
+from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, update_pressure
 
 
 @njit(cache=True)
@@ -47,9 +47,10 @@ def gradient_stage(n, rows, st, pairs, rz, gradients, corrected, minv, grads, g)
 
 @njit(cache=True)
 def hydrodynamic_stage(n, st, mt, pairs, sc, dt, grads, half, star, rates):
-    """The pairs' Riemann problems, then the rates of eq (20)."""
+    """The pairs' Riemann problems, the rates of eq (20), then the update of eq (28)."""
     pair_riemann(n, st, mt, pairs, sc, dt, grads, half, star)
     godunov_rates(n, st, pairs, star, sc.axisymmetric, rates)
+    hydrodynamic_update(n, dt, st, rates, sc.conservative_energy, sc.axisymmetric)
 
 
 @njit(cache=True)
