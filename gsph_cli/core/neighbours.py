@@ -376,36 +376,23 @@ def mirror_entry(j, i, o, first, block, nbr):
     return -1
 
 
-class Table(NamedTuple):
-    """The cell keys and the hash table of a search (what binning writes beside Cells)."""
-
-    keys: np.ndarray
-    table_key: np.ndarray
-    table_cell: np.ndarray
-    cell_key: np.ndarray
-
-
 # The search's passes in two jitted calls a step, not six (NeighbourSearch.build): what a small
 # run's step saves is the calls themselves (Numba types and unboxes every argument).
 @njit(cache=True)
-def binned_cells(x, h, n_all, kappa, table, cells):
-    """cell_keys, then bin_particles (into table and cells; cells.stencil and xh untouched): (n0,
-    n1, the number of cells, or -1 when the hash table is too small: the caller grows it and
-    bins the keys again)."""
-    keys = table.keys
+def binned_cells(x, h, n_all, kappa, keys, table_key, table_cell, cell_of, cell_key, cell_first, order):
+    """cell_keys, then bin_particles: (n0, n1, the number of cells, or -1 when the hash table
+    is too small: the caller grows it and bins the keys again)."""
     n0, n1 = cell_keys(x, h, n_all, kappa, keys)
-    return n0, n1, bin_particles(keys, n_all, table.table_key, table.table_cell, cells.cell_of, table.cell_key,
-                                 cells.cell_first, cells.order)
+    return n0, n1, bin_particles(keys, n_all, table_key, table_cell, cell_of, cell_key, cell_first, order)
 
 
 @njit(cache=True)
-def filled_slots(x, h, kappa, kernel, sizes, table, cells, lists, overflow):
+def filled_slots(n_all, n_query, x, h, kappa, kernel, cells, n_cells, cell_key, n0, n1, table_key, table_cell, cap,
+                 lists, overflow):
     """sorted_candidates, cell_stencils, fill_slots, then place_overflow's (entries needed,
-    overflowing particles, total neighbour entries). sizes: (candidate rows, query rows,
-    cells, n0, n1, slot size)."""
-    n_all, n_query, n_cells, n0, n1, cap = sizes
+    overflowing particles, total neighbour entries)."""
     sorted_candidates(n_all, x, h, cells.order, cells.xh)
-    cell_stencils(n_cells, table.cell_key, n0, n1, x.shape[1], table.table_key, table.table_cell, cells.stencil)
+    cell_stencils(n_cells, cell_key, n0, n1, x.shape[1], table_key, table_cell, cells.stencil)
     fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists)
     return place_overflow(n_query, cap, lists.count, lists.first, overflow)
 
@@ -452,9 +439,6 @@ class NeighbourSearch:
         self.geo = np.empty((0, 2 + dimension))
         self.pairs = 0  # neighbour entries of the last build
 
-    def _cells(self) -> Cells:
-        return Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil)
-
     def _lists(self) -> Pairs:
         return Pairs(self.first, self.count, self.block, self.nbr, self.geo)
 
@@ -472,8 +456,8 @@ class NeighbourSearch:
             size = 1 << max(4, int(n_all // 2).bit_length())
             self.table_key = np.empty(size, dtype=np.int64)
             self.table_cell = np.empty(size, dtype=np.int64)
-        table = Table(self.keys, self.table_key, self.table_cell, self.cell_key)
-        n0, n1, n_cells = binned_cells(x, h, n_all, self.kappa, table, self._cells())
+        n0, n1, n_cells = binned_cells(x, h, n_all, self.kappa, self.keys, self.table_key, self.table_cell,
+                                       self.cell_of, self.cell_key, self.cell_first, self.order)
         while n_cells < 0:
             self.table_key = np.empty(2 * self.table_key.shape[0], dtype=np.int64)
             self.table_cell = np.empty_like(self.table_key)
@@ -487,12 +471,10 @@ class NeighbourSearch:
         self.block = _grown(self.block, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
-        cells = self._cells()
-        args = (x, h, self.kappa, self.kernel, cells)
-        table = Table(self.keys, self.table_key, self.table_cell, self.cell_key)  # (the table may have grown)
-        sizes = (n_all, n_query, n_cells, n0, n1, cap)  # sorted_candidates, cell_stencils, fill_slots, place_overflow
-        needed, n_over, total = filled_slots(x, h, self.kappa, self.kernel, sizes, table, cells, self._lists(),
-                                             self.overflow)
+        args = (x, h, self.kappa, self.kernel, Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil))
+        # sorted_candidates, cell_stencils, fill_slots, place_overflow
+        needed, n_over, total = filled_slots(n_all, n_query, *args, n_cells, self.cell_key, n0, n1, self.table_key,
+                                             self.table_cell, cap, self._lists(), self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
                 self.overflow = _grown(self.overflow, n_over)
