@@ -376,27 +376,6 @@ def mirror_entry(j, i, o, first, block, nbr):
     return -1
 
 
-# The search's passes in two jitted calls a step, not six (NeighbourSearch.build): what a small
-# run's step saves is the calls themselves (Numba types and unboxes every argument).
-@njit(cache=True)
-def binned_cells(x, h, n_all, kappa, keys, table_key, table_cell, cell_of, cell_key, cell_first, order):
-    """cell_keys, then bin_particles: (n0, n1, the number of cells, or -1 when the hash table
-    is too small: the caller grows it and bins the keys again)."""
-    n0, n1 = cell_keys(x, h, n_all, kappa, keys)
-    return n0, n1, bin_particles(keys, n_all, table_key, table_cell, cell_of, cell_key, cell_first, order)
-
-
-@njit(cache=True)
-def filled_slots(n_all, n_query, x, h, kappa, kernel, cells, n_cells, cell_key, n0, n1, table_key, table_cell, cap,
-                 lists, overflow):
-    """sorted_candidates, cell_stencils, fill_slots, then place_overflow's (entries needed,
-    overflowing particles, total neighbour entries)."""
-    sorted_candidates(n_all, x, h, cells.order, cells.xh)
-    cell_stencils(n_cells, cell_key, n0, n1, x.shape[1], table_key, table_cell, cells.stencil)
-    fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists)
-    return place_overflow(n_query, cap, lists.count, lists.first, overflow)
-
-
 class Pairs(NamedTuple):
     """The neighbour lists of the real particles, the kernels' one argument for them: i's
     entries are first[i] .. first[i] + count[i] - 1 of nbr (the neighbour's row) and geo (the
@@ -452,18 +431,21 @@ class NeighbourSearch:
         self.xh = _grown(self.xh, n_all)
         self.cell_key = _grown(self.cell_key, n_all)
         self.cell_first = _grown(self.cell_first, n_all + 1)
+        n0, n1 = cell_keys(x, h, n_all, self.kappa, self.keys)
         if self.table_key.shape[0] < n_all // 2:  # cells hold several particles: load < 1/2
             size = 1 << max(4, int(n_all // 2).bit_length())
             self.table_key = np.empty(size, dtype=np.int64)
             self.table_cell = np.empty(size, dtype=np.int64)
-        n0, n1, n_cells = binned_cells(x, h, n_all, self.kappa, self.keys, self.table_key, self.table_cell,
-                                       self.cell_of, self.cell_key, self.cell_first, self.order)
-        while n_cells < 0:
-            self.table_key = np.empty(2 * self.table_key.shape[0], dtype=np.int64)
-            self.table_cell = np.empty_like(self.table_key)
+        while True:
             n_cells = bin_particles(self.keys, n_all, self.table_key, self.table_cell, self.cell_of,
                                     self.cell_key, self.cell_first, self.order)
+            if n_cells >= 0:
+                break
+            self.table_key = np.empty(2 * self.table_key.shape[0], dtype=np.int64)
+            self.table_cell = np.empty_like(self.table_key)
+        sorted_candidates(n_all, x, h, self.order, self.xh)
         self.stencil = _grown(self.stencil, n_cells)
+        cell_stencils(n_cells, self.cell_key, n0, n1, self.d, self.table_key, self.table_cell, self.stencil)
 
         cap = self.cap
         self.first = _grown(self.first, n_query)
@@ -472,9 +454,8 @@ class NeighbourSearch:
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
         args = (x, h, self.kappa, self.kernel, Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil))
-        # sorted_candidates, cell_stencils, fill_slots, place_overflow
-        needed, n_over, total = filled_slots(n_all, n_query, *args, n_cells, self.cell_key, n0, n1, self.table_key,
-                                             self.table_cell, cap, self._lists(), self.overflow)
+        fill_slots(n_query, *args, cap, self._lists())
+        needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
                 self.overflow = _grown(self.overflow, n_over)
