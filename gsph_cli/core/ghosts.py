@@ -211,26 +211,6 @@ def refresh_gradient(g, field):
     mirror_tensors(field, g.base, g.src, g.wall, g.normals)
 
 
-# The kinds refresh_state refreshes, by State field (fields.EXTENDED but for x, whose ghost
-# rows lay_out writes): the stepper calls it only while the registry says the same.
-STATE_GHOSTS = {"tau": "deviator", "v": "vector", "rho": "scalar", "p": "scalar", "c": "scalar", "h": "scalar",
-                "m": "scalar", "mat": "scalar"}
-
-
-@njit(cache=True)
-def refresh_state(g, st):
-    """Boundaries.refresh of every ghosted field of the State st (STATE_GHOSTS) in one call:
-    the step's layout refresh, eight calls from Python before."""
-    mirror_tensors(st.tau, g.base, g.src, g.wall, g.normal3)
-    mirror_vectors(st.v, g.base, g.src, g.wall, g.normals)
-    copy_rows(st.rho, g.base, g.src)
-    copy_rows(st.p, g.base, g.src)
-    copy_rows(st.c, g.base, g.src)
-    copy_rows(st.h, g.base, g.src)
-    copy_rows(st.m, g.base, g.src)
-    copy_rows(st.mat, g.base, g.src)
-
-
 # -- orchestration ----------------------------------------------------------------
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from gsph_cli.core.density import DENSITY_CONTINUITY
 from gsph_cli.core.deviatoric import areas, volumes
 from gsph_cli.core.fields import EXTENDED
-from gsph_cli.core.ghosts import STATE_GHOSTS, Boundaries, no_ghost_rows, refresh_state
+from gsph_cli.core.ghosts import Boundaries, no_ghost_rows
 from gsph_cli.core.guard import scan_particles
 from gsph_cli.core.integrate import Rates, cfl_time_step, update_pressure
 from gsph_cli.core.neighbours import NeighbourSearch, Pairs, cell_keys
@@ -46,7 +46,6 @@ REORDER_EVERY = 100  # steps between re-sorts into cell order
 _OWN = ("e", "eps_p", "w_p", "w_dev")  # the Particles arrays a State holds as they are (no ghost rows)
 _HELD = attrgetter(*EXTENDED, *_OWN)  # every Particles array the State holds, in one C call
 _NO_DOMAIN = (np.zeros(0), np.zeros(0))
-_REFRESH_STATE = {name: kind for name, kind in EXTENDED.items() if name != "x"} == STATE_GHOSTS
 
 
 class SchemeConfig(NamedTuple):
@@ -194,15 +193,6 @@ class Stepper:
         if self.boundaries is not None:
             self.boundaries.refresh(field, kind)
 
-    def _refresh_ghosted(self) -> None:
-        """The ghost rows of every extended field but x (lay_out writes those): one jitted call
-        while the field registry holds what ghosts.refresh_state refreshes."""
-        if _REFRESH_STATE:
-            refresh_state(self.ghost_rows, self._state)
-            return
-        for a, kind in self._ghosted:
-            self.boundaries.refresh(a, kind)
-
     def _neighbours(self, t0: float) -> tuple[int, Pairs, float]:
         """The step's ghost rows (every extended field), then the pair lists: (rows in use,
         Pairs, the time)."""
@@ -210,8 +200,9 @@ class Stepper:
         n = m = self.p.n
         if self.boundaries is not None:
             _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(self.p.h.max()), self._reserve)
+            for a, kind in self._ghosted:
+                self.boundaries.refresh(a, kind)
             self.ghost_rows = self.boundaries.rows()
-            self._refresh_ghosted()
             t0 = self.times.add("ghosts", t0)
         b = self._buf
         pairs = self.search.build(b["x"][:m], b["h"][:m], n)
