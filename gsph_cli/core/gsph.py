@@ -11,13 +11,12 @@ import time
 
 import numpy as np
 
-from gsph_cli.core.density import summation_density, summed_materials, volume_smoothing_length
+from gsph_cli.core.density import summed_materials
 from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
-from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
-                                 pair_riemann, sph_gradients)
-from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
+from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, half_step_states)
+from gsph_cli.core.integrate import predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
 from gsph_cli.core.stepper import Stepper
