@@ -25,7 +25,7 @@ def _summed(x, h, m, kernel, rows=None):
     rho, z = np.zeros(n), np.zeros(n)
     st = State(x, np.zeros_like(x), rho, z, z, m, h, np.zeros(n, dtype=np.int32), np.zeros((n, 3, 3)), z, z[:1],
                z, z, z, z)
-    summation_density(rows, st, pairs, np.array([True]), kernel)
+    summation_density(rows, st, pairs, np.array([True]), kernel, False)
     return rho[:rows]
 
 
@@ -111,7 +111,9 @@ def test_defaults_by_method_and_geometry(small_deck):
     assert load_deck(small_deck)["scheme"]["density"] == "summation"
     assert load_deck(small_deck, ["scheme.kind=avsph"])["scheme"]["density"] == "continuity"
     assert load_deck(small_deck, ["scheme.density=continuity"])["scheme"]["h_max_factor"] == 4.0
-    assert load_deck(DECKS / "taylor_bar_copper_rz.toml")["scheme"]["density"] == "continuity"
+    noh_rz = DECKS / "stability" / "noh_rz.toml"
+    assert load_deck(noh_rz)["scheme"]["density"] == "summation"
+    assert load_deck(noh_rz, ["scheme.kind=avsph"])["scheme"]["density"] == "continuity"
 
 
 @pytest.mark.parametrize("overrides, expected", [
@@ -126,13 +128,58 @@ def test_bad_density_keys(small_deck, overrides, expected):
     assert expected in str(info.value)
 
 
-def test_rz_refuses_summation_with_exit_2(tmp_path, capsys):
-    deck = DECKS / "taylor_bar_copper_rz.toml"
-    with pytest.raises(DeckError) as info:
-        load_deck(deck, ["scheme.density=summation"])
-    assert 'scheme.density: rz: the summation density is for planar runs' in str(info.value)
+RZ_AT_REST = """
+[case]
+name = "rz_at_rest"
+dimension = 2
+geometry = "rz"
+t_end = 1e-4
+
+[scheme]
+kernel = "m4"
+
+[materials.gas]
+eos = { kind = "ideal_gas", gamma = 1.4 }
+
+[[bodies]]
+material = "gas"
+shape = { kind = "box", min = [0.0, 0.0], max = [0.5, 0.25] }
+spacing = 0.025
+density = 2.0
+pressure = 1.0
+
+[[walls]]
+point = [0.5, 0.0]
+normal = [-1.0, 0.0]
+
+[[periodic]]
+axis = 1
+min = 0.0
+max = 0.25
+
+[output]
+dir = "out"
+every = 0
+formats = ["hdf5"]
+"""
+
+
+def test_rz_sum_is_the_planar_lattice_sum_on_every_ring(tmp_path):
+    """A gas at rest in (r, z), summed (eq D1 rz): the axis images, the wall at r = 0.5 and the
+    periodic z complete every particle's planar neighbourhood, so m_i sum_j W_ij / r_i, with the
+    per-radian mass m_i = rho r_i dx^2, is rho dx^2 sum_j W_ij of the infinite square lattice on
+    every ring, the first (r = dx / 2) included: the planar 2D lattice's interior value, to
+    round-off. And h = 1.2 (m / (rho r))^(1/2) (eq D2 rz)."""
     path = tmp_path / "rz.toml"
-    path.write_text(deck.read_text().replace("[scheme]", '[scheme]\ndensity = "summation"', 1))
-    assert main(["run", "--out", str(tmp_path / "out"), str(path)]) == 2
-    err = capsys.readouterr().err
-    assert "scheme.density" in err and "Traceback" not in err
+    path.write_text(RZ_AT_REST)
+    sim = Simulation(build_case(load_deck(path)), None)
+    assert sim.run().status == "completed"
+    p = sim.particles
+    dx = 0.025
+    g = np.arange(30) * dx
+    lattice = np.array([(a, b) for a in g for b in g])
+    planar = _summed(lattice, np.full(len(lattice), 1.2 * dx), np.full(len(lattice), 2.0 * dx * dx), M4)
+    centre = np.argmin(np.sum((lattice - 14.5 * dx) ** 2, axis=1))
+    assert abs(planar[centre] / 2.0 - 1.0) < 5e-3  # the lattice sum's own error
+    assert np.allclose(p.rho, planar[centre], rtol=1e-12, atol=0.0)
+    assert np.allclose(p.h, 1.2 * np.sqrt(p.m / (p.rho * p.x[:, 0])), rtol=1e-12)

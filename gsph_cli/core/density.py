@@ -30,8 +30,21 @@ the step's final density and capped at scheme.h_max_factor times the initial h; 
 step's neighbour search is made with it, so the lists always cover the support. The cap
 bounds the cell size of the search (kappa max h) and so keeps it linear in cost.
 
+In (r, z) (masses per radian, m = rho r A with A the planar area) the sum is the planar one:
+the kernel sum over the meridian plane, the axis images included, is the inverse of the
+particle's planar area, and the density is its mass over that area and its own radius,
+
+    A_i = 1 / sum_j W(r_ij, h_ij),   rho_i = m_i / (A_i r_i)                   (D1, rz)
+
+with r_i floored near the axis as in every rz denominator (physics.axisymmetric.radius_of).
+The mass carries the radius the particle started at, so no smoothed radius divides the
+sum: a uniform gas sums to the planar lattice's density on every ring, the first included
+(the axis images complete its planar neighbourhood), and a ring that converges on the axis
+gains density as 1 / r, as it should. h follows the planar area, h_i = eta A_i^(1/2) (D2,
+rz), as eq (36) makes it follow the planar density with the continuity density.
+
 Solids keep the continuity density (their free surfaces, which a kernel sum would see as
-half-empty), and so do rz runs (masses per radian; deck.validate refuses summation there).
+half-empty).
 """
 
 import numpy as np
@@ -39,6 +52,7 @@ from numba import njit, prange
 
 from gsph_cli.core.neighbours import GEO_R
 from gsph_cli.materials import GAS_CODES
+from gsph_cli.physics.axisymmetric import radius_of
 from gsph_cli.physics.kernels import kernel_w
 
 DENSITY_CONTINUITY = 0
@@ -53,9 +67,9 @@ def summed_materials(eos: np.ndarray, density: int) -> np.ndarray:
 
 
 @njit(cache=True, parallel=True)
-def summation_density(n, st, pairs, summed, kernel):
+def summation_density(n, st, pairs, summed, kernel, rz):
     """rho_i = m_i sum_j W(r_ij, h_ij), self included, eq (D1), for the particles of a summed
-    material; the others keep their rho."""
+    material (rz: over r_i as well, eq D1 rz); the others keep their rho."""
     # Groups unpacked before the parallel loop (core.state: writes through a group are lost).
     m = st.m
     h = st.h
@@ -65,7 +79,8 @@ def summation_density(n, st, pairs, summed, kernel):
     count = pairs.count
     nbr = pairs.nbr
     geo = pairs.geo
-    d = st.x.shape[1]
+    x = st.x
+    d = x.shape[1]
     for i in prange(n):
         if not summed[mat[i]]:
             continue
@@ -73,18 +88,20 @@ def summation_density(n, st, pairs, summed, kernel):
         for k in range(first[i], first[i] + count[i]):
             j = nbr[k]
             s += kernel_w(kernel, geo[k, GEO_R], 0.5 * (h[i] + h[j]), d)
-        rho[i] = m[i] * s
+        rho[i] = m[i] * s / radius_of(x[i, 0], h[i]) if rz else m[i] * s
 
 
 @njit(cache=True, parallel=True)
-def volume_smoothing_length(n, st, summed, eta, h_max):
+def volume_smoothing_length(n, st, summed, eta, h_max, rz):
     """h_i = eta (m_i / rho_i)^(1/d), eq (D2), capped at h_max_i, for the particles of a summed
-    material (the others keep the h of eq (36))."""
+    material (rz: of the planar area m_i / (rho_i r_i)); the others keep the h of eq (36)."""
     m = st.m
     rho = st.rho
     mat = st.mat
     h = st.h
-    d_inv = 1.0 / st.x.shape[1]
+    x = st.x
+    d_inv = 1.0 / x.shape[1]
     for i in prange(n):
         if summed[mat[i]]:
-            h[i] = min(eta * (m[i] / rho[i]) ** d_inv, h_max[i])
+            volume = m[i] / (rho[i] * radius_of(x[i, 0], h[i])) if rz else m[i] / rho[i]
+            h[i] = min(eta * volume ** d_inv, h_max[i])

@@ -66,7 +66,7 @@ class GodunovStepper(Stepper):
         rows, pairs, t0 = self._neighbours(t0)  # ghost rows, pair lists
         st, s, n = self.state(), self.scheme, self.p.n
         if self.summation:  # eq D1, then P and c
-            density_stage(n, st, self.mt, pairs, self.summed, s.kernel, self.ghost_rows)
+            density_stage(n, st, self.mt, pairs, self.summed, s.kernel, self.rz, self.ghost_rows)
             t0 = self.times.add("density", t0)
         grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)  # V_j; eq 21; hancock: t + dt/2
         self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20, the update of eq 28
@@ -77,7 +77,8 @@ class GodunovStepper(Stepper):
             self._deviatoric_stage(st, pairs, dt, rows)
             t0 = self.times.add("deviatoric", t0)
         # eqs 35, 36, the EOS; eq D2
-        end_stage(n, dt, st, self.rates, self.h_max, self.mt, self.summation, self.summed, s.smoothing_factor)
+        end_stage(n, dt, st, self.rates, self.h_max, self.mt, self.summation, self.summed, s.smoothing_factor,
+                  self.rz)
         self._finish(dt, t0)
 
     # -- stages ---------------------------------------------------------------------

@@ -20,10 +20,10 @@ from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, upd
 
 
 @njit(cache=True)
-def density_stage(n, st, mt, pairs, summed, kernel, g):
+def density_stage(n, st, mt, pairs, summed, kernel, rz, g):
     """The summed materials' rho (eq D1), then every particle's P and c from its EOS, and the
     ghost rows of all three."""
-    summation_density(n, st, pairs, summed, kernel)
+    summation_density(n, st, pairs, summed, kernel, rz)
     update_pressure(n, st, mt)
     refresh_scalar(g, st.rho)
     refresh_scalar(g, st.p)
@@ -54,9 +54,9 @@ def hydrodynamic_stage(n, st, mt, pairs, sc, dt, grads, half, star, rates):
 
 
 @njit(cache=True)
-def end_stage(n, dt, st, rates, h_max, mt, summation, summed, eta):
+def end_stage(n, dt, st, rates, h_max, mt, summation, summed, eta, rz):
     """Positions, h and the EOS (eqs 35, 36), then with `summation` the summed materials' h
     from their volume (eq D2)."""
     end_of_step_update(n, dt, st, rates, h_max, mt)
     if summation:
-        volume_smoothing_length(n, st, summed, eta, h_max)
+        volume_smoothing_length(n, st, summed, eta, h_max, rz)

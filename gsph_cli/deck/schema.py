@@ -106,11 +106,12 @@ SCHEME = Section(
                          "density, which holds their free surfaces): 'summation', each particle's mass over its "
                          "kernel volume, rho_i = m_i sum_j W_ij, with h = smoothing_factor (m / rho)^(1/d) "
                          "(core/density.py; follows a gas into near-vacuum); 'continuity', the paper's eq (20) "
-                         "for every material. GSPH in planar geometry only.",
+                         "for every material. GSPH only (in rz the planar sum over the radius, rho_i = m_i sum_j "
+                         "W_ij / r_i).",
                          choices=("summation", "continuity"),
-                         default=Derived("summation for GSPH in planar geometry, else continuity",
+                         default=Derived("summation for GSPH, else continuity",
                                          lambda root, path: "summation" if root["scheme"]["kind"] == "gsph"
-                                         and root["case"]["geometry"] != "rz" else "continuity")),
+                                         else "continuity")),
         "h_max_factor": Value("float", "Upper bound on h as a multiple of each particle's initial h (keeps the "
                               "neighbour search linear when debris expands; its cells are kappa max h wide).",
                               check=at_least(1.0),

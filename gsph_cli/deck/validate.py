@@ -362,9 +362,6 @@ def _check_axisymmetric(deck: dict, r: _Resolver) -> None:
     if deck["case"]["dimension"] != 2:
         r.fail(("case", "geometry"), f"rz needs case.dimension = 2 (r, z), got dimension {deck['case']['dimension']}")
         return
-    if deck["scheme"]["density"] == "summation":
-        r.fail(("scheme", "density"), 'rz: the summation density is for planar runs (masses are per radian), use '
-                                      '"continuity", got "summation"')
     for b, body in enumerate(deck["bodies"]):
         shape = body["shape"]
         if shape["kind"] == "box" and len(shape["min"]) == 2 and shape["min"][0] < 0.0:
