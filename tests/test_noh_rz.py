@@ -24,19 +24,24 @@ within 35% (the measured 32% is the ringing Monaghan's viscosity leaves behind t
 up to 21 at 0.13-0.17; the planar Noh's AVSPH plateau, 1D, is 5.37 against 4), the shock within 1
 spacing, the pre-shock density within 1%.
 
-GSPH fails it (xfail), for two reasons. (1) At the deck's cfl 0.3 the step collapses (t = 0.12 at
-first order, 0.06 at second; 40 across: 0.23, 0.11): the first ring, held near its exact r = dx/8
-(about h / 7) with an oscillating v_r, drifts onto the axis, and a CFL step, set by h and not by r,
-carries it across (40 across: r 2.4e-5, v_r -0.34, dt 1.1e-3, 15 times r); the axis's reflection
-turns v_r outward and the hoop term -rho v_r / r then empties it. cfl 0.1 finishes (except first
-order at 80 across, stopped at t = 0.43). (2) There the plateau is 10.8 at first order (40 and 53
-across) and 12.2, 11.7, 12.0 at second (40, 53, 80 across), -32% and -25%, not converging, with the
-shock 0.018-0.037 out: the continuity density, the only one rz allows, under-compresses a strong
-shock on a 2D lattice. Not the rz terms: the planar Noh along z (40 per unit, cfl 0.1, a wall
-at z = 0) gives 2.93 / 3.17 against 4 in rz and 2.76 / 3.29 in 2D cartesian with walls and the
-continuity density (1D: 3.0 / 3.9; the 2D summation density: 5.17 / 5.21); at half the spacing,
-second order, 3.02 with the continuity density (no better), 4.13 with the summation density, 3.96
-with AVSPH.
+GSPH passes with the summation density of its gases (the default; core.density, eq D1 rz):
+plateau 15.91 / 16.08 at first / second order, the shock 0.0034 / 0.0019 out (0.27 / 0.15
+spacings), the pre-shock density within 3.5e-4, each particle within 6% / 15%, at the deck's
+cfl 0.3 in 266 / 315 steps.
+
+With the continuity density (xfail) it fails, for two reasons. (1) At the deck's cfl 0.3 the
+step collapses (t = 0.12 at first order, 0.06 at second; 40 across: 0.23, 0.11): the first
+ring, held near its exact r = dx/8 (about h / 7) with an oscillating v_r, drifts onto the axis,
+and a CFL step, set by h and not by r, carries it across (40 across: r 2.4e-5, v_r -0.34, dt
+1.1e-3, 15 times r); the axis's reflection turns v_r outward and the hoop term -rho v_r / r then
+empties it. cfl 0.1 finishes (except first order at 80 across, stopped at t = 0.43). (2) There
+the plateau is 10.8 at first order (40 and 53 across) and 12.2, 11.7, 12.0 at second (40, 53, 80
+across), -32% and -25%, not converging, with the shock 0.018-0.037 out: the continuity density
+under-compresses a strong shock on a 2D lattice. Not the rz terms: the planar Noh along z (40
+per unit, cfl 0.1, a wall at z = 0) gives 2.93 / 3.17 against 4 in rz and 2.76 / 3.29 in 2D
+cartesian with walls and the continuity density (1D: 3.0 / 3.9; the 2D summation density: 5.17 /
+5.21); at half the spacing, second order, 3.02 with the continuity density (no better), 4.13
+with the summation density, 3.96 with AVSPH.
 """
 
 import numpy as np
@@ -48,15 +53,18 @@ from gsph_cli.deck import load_deck
 
 DECK = DECKS / "noh_rz.toml"
 SPACING = load_deck(DECK)["bodies"][0]["spacing"]
-GSPH_FAILS = pytest.mark.xfail(strict=True, reason="GSPH in rz: the first ring crosses the axis at cfl 0.3, and the "
-                                                   "continuity density under-compresses (module docstring)")
+CONTINUITY_FAILS = pytest.mark.xfail(strict=True, reason="GSPH in rz with the continuity density: the first ring "
+                                                         "crosses the axis at cfl 0.3, and the density under-"
+                                                         "compresses the shock (module docstring)")
 
 
 @pytest.mark.parametrize("overrides", [
     pytest.param(["scheme.kind=avsph"], id="avsph"),
-    pytest.param(["scheme.reconstruction=1"], id="gsph o1", marks=GSPH_FAILS),
-    pytest.param(["scheme.reconstruction=2"], id="gsph o2", marks=GSPH_FAILS),
-    pytest.param(["scheme.reconstruction=2", "scheme.cfl=0.1"], id="gsph o2 cfl 0.1", marks=GSPH_FAILS),
+    pytest.param(["scheme.reconstruction=1"], id="gsph o1"),
+    pytest.param(["scheme.reconstruction=2"], id="gsph o2"),
+    pytest.param(["scheme.density=continuity"], id="gsph o2 continuity", marks=CONTINUITY_FAILS),
+    pytest.param(["scheme.density=continuity", "scheme.cfl=0.1"], id="gsph o2 continuity cfl 0.1",
+                 marks=CONTINUITY_FAILS),
 ])
 def test_noh_rz_against_exact(overrides):
     """The plateau between 0.3 and 0.8 of D t (away from the axis's wall heating), the shock
