@@ -123,8 +123,10 @@ def noh_study() -> list[tuple]:
 
 def noh_rz_study() -> list[tuple]:
     deck = DECKS / "noh_rz.toml"
-    variants = dict(VARIANTS)  # and GSPH at cfl 0.1, where its runs finish
-    variants.update({f"{name} cfl 0.1": VARIANTS[name] + ["scheme.cfl=0.1"] for name in ("GSPH o1", "GSPH o2")})
+    variants = dict(VARIANTS)  # GSPH with its gas's summation density (the default); and with the continuity
+    # density at cfl 0.1, where most of its runs finish
+    variants.update({f"{name} continuity cfl 0.1": VARIANTS[name] + ["scheme.density=continuity", "scheme.cfl=0.1"]
+                     for name in ("GSPH o1", "GSPH o2")})
     rows = []
     for factor in (2.0, 1.5, 1.0):  # 40, 53, 80 across (the spacing divides the period of z)
         spacing = spacing_overrides(deck, factor)
