@@ -246,6 +246,35 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     np.testing.assert_allclose(out, cfl, rtol=1e-14)
 
 
+def test_rz_hoop_time_step_bound():
+    """rz adds dt <= HOOP_CFL r / (c + |v_r|), r floored at AXIS_FLOOR h as in the hoop terms:
+    the vote names it (HOOP) and its particle, the diagnosis's own bounds include it, and a
+    planar vote of the same state does not see it."""
+    from gsph_cli.core.integrate import Rates, cfl_time_step
+    from gsph_cli.core.state import Materials
+    from gsph_cli.core.timestep import HOOP, HOOP_CFL, particle_time_steps, time_step_votes
+    from gsph_cli.physics.axisymmetric import AXIS_FLOOR
+
+    rng = np.random.default_rng(8)
+    n = 700
+    h, rho, c = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n), rng.uniform(1, 3, n)
+    v = rng.normal(size=(n, 2))
+    x = np.stack([h * rng.uniform(-0.1, 1.0, n), rng.uniform(0, 1, n)], axis=1)  # some on the axis's far side
+    hoop = HOOP_CFL * np.maximum(np.abs(x[:, 0]), AXIS_FLOOR * h) / (c + np.abs(v[:, 0]))
+    st = _state(n, h, rho, c, v, np.zeros(n, np.int32))._replace(x=x)
+    rates = Rates(np.zeros((n, 2)), np.zeros(n), np.zeros(n), np.zeros(n), v.copy())  # no rate bounds
+    mt = Materials(eos=np.zeros(1, np.int64), par=np.zeros((1, 8)), strength=np.zeros(1, np.int64),
+                   strength_par=np.zeros((1, 4)), shear_modulus=np.zeros(1))
+    dt, limiter, i = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25, True)[2:]
+    assert dt == pytest.approx(hoop.min(), rel=1e-14) and limiter == HOOP and i == np.argmin(hoop)
+    assert time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)[2] == np.inf  # planar: no hoop bound
+    out = np.empty(n)
+    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out, True)
+    cfl = 0.3 * h / (c + np.linalg.norm(v, axis=1))
+    np.testing.assert_allclose(out, np.minimum(cfl, hoop), rtol=1e-14)
+    assert cfl_time_step(n, st, mt, 0.3)[0] == pytest.approx(cfl.min(), rel=1e-14)
+
+
 def _impact_run(out, reorder_every, monkeypatch, extra=()):
     """The 2D impact at 1 mm spacing for 36 steps, a snapshot every 6: the disc crosses cell
     rows, so the cell order changes from one re-sort to the next."""

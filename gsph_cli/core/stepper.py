@@ -232,7 +232,7 @@ class Stepper:
             dt, i = cfl_time_step(self.p.n, self.state(), self.mt, self.scheme.cfl)
             return Vote(dt, CFL, i)
         dt, i, *rates = time_step_votes(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last,
-                                        rate_limit)
+                                        rate_limit, self.rz)
         return smallest(Vote(dt, CFL, i), Vote(*rates))
 
     def rate_vote(self, rate_limit: float) -> Vote:
@@ -240,7 +240,7 @@ class Stepper:
         if rate_limit <= 0.0 or self.dt_last <= 0.0:
             return NO_BOUND
         return Vote(*time_step_votes(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last,
-                                     rate_limit)[2:])
+                                     rate_limit, self.rz)[2:])
 
     def stable_dt(self) -> float:
         """The CFL step."""
@@ -251,7 +251,7 @@ class Stepper:
         with rate_limit > 0, the last step's rates): the diagnosis of a collapsed step."""
         own = np.empty(self.p.n)
         particle_time_steps(self.p.n, self.state(), self.mt, self.scheme.cfl, self.rates, self.dt_last, rate_limit,
-                            own)
+                            own, self.rz)
         return np.argsort(own)[:count]
 
     def scan(self, domain) -> tuple[int, int]:
