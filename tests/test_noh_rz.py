@@ -25,51 +25,80 @@ up to 21 at 0.13-0.17; the planar Noh's AVSPH plateau, 1D, is 5.37 against 4), t
 spacing, the pre-shock density within 1%.
 
 GSPH passes with the summation density of its gases (the default; core.density, eq D1 rz):
-plateau 15.91 / 16.08 at first / second order, the shock 0.0034 / 0.0019 out (0.27 / 0.15
-spacings), the pre-shock density within 3.5e-4, each particle within 6% / 15%, at the deck's
-cfl 0.3 in 266 / 315 steps.
+plateau 15.91 / 16.09 at first / second order, the shock 0.0034 / 0.0019 out (0.27 / 0.15
+spacings), the pre-shock density within 3.5e-4, each particle within 6% / 13%, at the deck's
+cfl 0.3 in 284 / 335 steps.
 
-With the continuity density (xfail) it fails, for two reasons. (1) At the deck's cfl 0.3 the
-step collapses (t = 0.12 at first order, 0.06 at second; 40 across: 0.23, 0.11): the first
-ring, held near its exact r = dx/8 (about h / 7) with an oscillating v_r, drifts onto the axis,
-and a CFL step, set by h and not by r, carries it across (40 across: r 2.4e-5, v_r -0.34, dt
-1.1e-3, 15 times r); the axis's reflection turns v_r outward and the hoop term -rho v_r / r then
-empties it. cfl 0.1 finishes (except first order at 80 across, stopped at t = 0.43). (2) There
-the plateau is 10.8 at first order (40 and 53 across) and 12.2, 11.7, 12.0 at second (40, 53, 80
-across), -32% and -25%, not converging, with the shock 0.018-0.037 out: the continuity density
-under-compresses a strong shock on a 2D lattice. Not the rz terms: the planar Noh along z (40
-per unit, cfl 0.1, a wall at z = 0) gives 2.93 / 3.17 against 4 in rz and 2.76 / 3.29 in 2D
-cartesian with walls and the continuity density (1D: 3.0 / 3.9; the 2D summation density: 5.17 /
-5.21); at half the spacing, second order, 3.02 with the continuity density (no better), 4.13
-with the summation density, 3.96 with AVSPH.
+With the continuity density (xfail) it fails. At the deck's cfl 0.3 it used to stop (t = 0.12
+at first order, 0.06 at second; 40 across: 0.23, 0.11): the first ring, held near its exact
+r = dx/8 (about h / 10), oscillates radially, and a step set by h does not resolve the hoop
+terms' time r / c: at 40 across, second order, the ring's density fell 14.8 -> 4.1 in two steps
+(3.1e-3, 2.0e-3; v_r +0.1 -> +0.5, r 0.0007 -> 0.0027, h = 0.021), on to 0.19, then it fell back
+onto the axis at v_r = -1.38, h and the step collapsing. The density-rate bound did not catch
+it: it sees the hoop rate -rho v_r / r summed with the planar divergence, which cancels it in
+part, and v_r vanishes where the oscillation turns. The time step's hoop limiter
+(core.timestep: dt <= r / (c + |v_r|), binding only at r < cfl h) fixes that: second order now
+finishes at 40, 53 and 80 across (325, 461, 738 steps; AVSPH 237, 482 at 40 and 80) and first
+order at 40 (310 steps). First order still stops at 53 and 80 across (t = 0.59, 0.37): a
+particle on the axis (r = 1e-5, under the radius floor 0.05 h) with its h collapsed (0.002, from
+0.023 and 0.015) empties to a negative density (xfail). And the plateau is 10.7 at first order
+(40 across) and 11.6, 11.6, 11.6 at second (40, 53, 80 across), -33% and -27%, not converging,
+with the shock 1.2-1.7 spacings out: the continuity density under-compresses a strong shock on
+a 2D lattice. Not the rz terms: the planar Noh along z (40 per unit, cfl 0.1, a wall at z = 0)
+gives 2.93 / 3.17 against 4 in rz and 2.76 / 3.29 in 2D cartesian with walls and the
+continuity density (1D: 3.0 / 3.9; the 2D summation density: 5.17 / 5.21); at half the spacing,
+second order, 3.02 with the continuity density (no better), 4.13 with the summation density,
+3.96 with AVSPH.
 """
+
+from functools import lru_cache
 
 import numpy as np
 import pytest
 
 from gsph_cli.analysis.stability import (DECKS, NOH_RZ_DENSITY, NOH_RZ_SPEED, noh_rz_plateau, noh_rz_preshock_error,
-                                         noh_rz_shock_radius, run)
+                                         noh_rz_shock_radius, run, spacing_overrides)
 from gsph_cli.deck import load_deck
 
 DECK = DECKS / "noh_rz.toml"
 SPACING = load_deck(DECK)["bodies"][0]["spacing"]
-CONTINUITY_FAILS = pytest.mark.xfail(strict=True, reason="GSPH in rz with the continuity density: the first ring "
-                                                         "crosses the axis at cfl 0.3, and the density under-"
-                                                         "compresses the shock (module docstring)")
+CONTINUITY = ("scheme.density=continuity",)
+UNDER_COMPRESSES = pytest.mark.xfail(strict=True, reason="GSPH in rz with the continuity density: it under-compresses "
+                                                         "the strong shock, plateau 11.6 of 16 (module docstring)")
+O1_STOPS = pytest.mark.xfail(strict=True, reason="GSPH o1 in rz with the continuity density at 80 across: a particle "
+                                                 "on the axis, its h collapsed, empties at t = 0.37 (module docstring)")
+
+
+@lru_cache(maxsize=None)
+def _run(overrides: tuple):
+    """run() of the deck, once per set of overrides (the finishing test and the exact one share it)."""
+    return run(DECK, list(overrides))
 
 
 @pytest.mark.parametrize("overrides", [
-    pytest.param(["scheme.kind=avsph"], id="avsph"),
-    pytest.param(["scheme.reconstruction=1"], id="gsph o1"),
-    pytest.param(["scheme.reconstruction=2"], id="gsph o2"),
-    pytest.param(["scheme.density=continuity"], id="gsph o2 continuity", marks=CONTINUITY_FAILS),
-    pytest.param(["scheme.density=continuity", "scheme.cfl=0.1"], id="gsph o2 continuity cfl 0.1",
-                 marks=CONTINUITY_FAILS),
+    pytest.param(CONTINUITY + ("scheme.reconstruction=2",), id="o2"),
+    pytest.param(CONTINUITY + ("scheme.reconstruction=1", *spacing_overrides(DECK, 2.0)), id="o1 40 across"),
+    pytest.param(CONTINUITY + ("scheme.reconstruction=1",), id="o1", marks=O1_STOPS),
+])
+def test_noh_rz_continuity_finishes_at_the_decks_cfl(overrides):
+    """GSPH with the continuity density at cfl 0.3 runs to t_end: the hoop limiter (core.timestep)
+    resolves the first ring's radial motion at r << h; in a step count of the order of AVSPH's
+    (738 at second order against 482 at 80 across, 310-325 against 237 at 40), not a stall."""
+    p, result = _run(overrides)
+    assert result.status == "completed", result.diagnosis
+    assert result.steps < 1000
+
+
+@pytest.mark.parametrize("overrides", [
+    pytest.param(("scheme.kind=avsph",), id="avsph"),
+    pytest.param(("scheme.reconstruction=1",), id="gsph o1"),
+    pytest.param(("scheme.reconstruction=2",), id="gsph o2"),
+    pytest.param(CONTINUITY + ("scheme.reconstruction=2",), id="gsph o2 continuity", marks=UNDER_COMPRESSES),
 ])
 def test_noh_rz_against_exact(overrides):
     """The plateau between 0.3 and 0.8 of D t (away from the axis's wall heating), the shock
     radius (where v_r crosses -1/2) and the pre-shock rho = 1 + t / r at 0.25 < r < 0.35."""
-    p, result = run(DECK, overrides)
+    p, result = _run(overrides)
     assert result.status == "completed", result.diagnosis
     t = result.time
     mean, worst = noh_rz_plateau(p, t)
