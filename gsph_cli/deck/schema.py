@@ -43,7 +43,7 @@ CASE = Section(
                            "geometry = rz).", choices=(1, 2, 3)),
         "geometry": Value("str", "'cartesian', or 'rz': axisymmetric, with dimension = 2, coordinates (r, z), "
                           "r >= 0, the axis at r = 0 a mirror, particle masses per radian (rho r dx^2), "
-                          "GSPH or AVSPH, continuity density.", default="cartesian", choices=("cartesian", "rz")),
+                          "GSPH (its gases summed, scheme.density) or AVSPH.", default="cartesian", choices=("cartesian", "rz")),
         "t_end": Value("float", "Simulated end time.", unit="s", check=greater(0.0)),
         "dt_min_fraction": Value("float", "The run stops as unstable when the time step falls below this "
                                  "fraction of the first one.", default=1e-4, check=open_interval(0.0, 1.0)),
