@@ -206,7 +206,7 @@ def test_rate_time_step_bound_and_its_reason(seed):
     rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
     mt = Materials(eos=np.zeros(1, np.int64), par=np.zeros((1, 8)), strength=np.zeros(1, np.int64),
                    strength_par=np.zeros((1, 4)), shear_modulus=np.zeros(1))
-    dt, limiter, i = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)[2:]
+    dt, limiter, i = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25, False)[2:]
     assert dt == pytest.approx(min(by_acc.min(), by_rho.min()), rel=1e-14)
     if by_acc.min() <= by_rho.min():
         assert limiter == ACCELERATION and i == np.argmin(by_acc)
@@ -235,14 +235,14 @@ def test_particle_time_steps_are_the_bounds_the_step_takes_the_minimum_of():
     rates = Rates(np.zeros((n, 2)), drho, np.zeros(n), np.zeros(n), v_old)
     mt = Materials(eos=np.zeros(2, np.int64), par=np.zeros((2, 8)), strength=np.zeros(2, np.int64),
                    strength_par=np.zeros((2, 4)), shear_modulus=shear)
-    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out)
+    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out, False)
     np.testing.assert_allclose(out, np.minimum(cfl, rate), rtol=1e-14)
     dt_cfl, i_cfl = cfl_time_step(n, st, mt, 0.3)
     assert dt_cfl == cfl.min() and i_cfl == np.argmin(cfl)
-    votes = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)
+    votes = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25, False)
     assert votes[:2] == (dt_cfl, i_cfl)  # the one-pass vote's CFL part is cfl_time_step's
     assert out.min() == min(dt_cfl, votes[2])
-    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.0, out)  # rate limit off
+    particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.0, out, False)  # rate limit off
     np.testing.assert_allclose(out, cfl, rtol=1e-14)
 
 
@@ -267,7 +267,7 @@ def test_rz_hoop_time_step_bound():
                    strength_par=np.zeros((1, 4)), shear_modulus=np.zeros(1))
     dt, limiter, i = time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25, True)[2:]
     assert dt == pytest.approx(hoop.min(), rel=1e-14) and limiter == HOOP and i == np.argmin(hoop)
-    assert time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25)[2] == np.inf  # planar: no hoop bound
+    assert time_step_votes(n, st, mt, 0.3, rates, 0.1, 0.25, False)[2] == np.inf  # planar: no hoop bound
     out = np.empty(n)
     particle_time_steps(n, st, mt, 0.3, rates, 0.1, 0.25, out, True)
     cfl = 0.3 * h / (c + np.linalg.norm(v, axis=1))

@@ -21,7 +21,6 @@ declares no boundary.
 """
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -178,39 +177,6 @@ def wrap_periodic(x, n, axis, lo, hi):
             x[i, axis] -= period
 
 
-class GhostRows(NamedTuple):
-    """The ghost rows of a step as jitted code takes them (Boundaries.rows): rows base.. of an
-    extended array are refreshed from rows src, mirrored at wall (-1: a periodic image, a
-    plain copy); none (src empty) without boundaries."""
-
-    base: int
-    src: np.ndarray
-    wall: np.ndarray
-    normals: np.ndarray  # (walls, d): vectors and velocity gradients
-    normal3: np.ndarray  # (walls, 3): 3 x 3 deviators
-
-
-def no_ghost_rows(n: int, dimension: int) -> GhostRows:
-    return GhostRows(n, np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), np.zeros((0, dimension)),
-                     np.zeros((0, 3)))
-
-
-# Boundaries.refresh of one kind, from jitted code (the stage drivers of core.gsph_stages).
-@njit(cache=True)
-def refresh_scalar(g, field):
-    copy_rows(field, g.base, g.src)
-
-
-@njit(cache=True)
-def refresh_vector(g, field):
-    mirror_vectors(field, g.base, g.src, g.wall, g.normals)
-
-
-@njit(cache=True)
-def refresh_gradient(g, field):
-    mirror_tensors(field, g.base, g.src, g.wall, g.normals)
-
-
 # -- orchestration ----------------------------------------------------------------
 
 
@@ -331,10 +297,6 @@ class Boundaries:
             mirror_vectors(field, base, src, wall, self._normals)
         else:
             mirror_tensors(field, base, src, wall, self._normals if kind == "gradient" else self.normal3)
-
-    def rows(self) -> GhostRows:
-        """This step's ghost rows for jitted code (refresh_scalar, ...: as refresh does)."""
-        return GhostRows(self.n_real, self._all_src, self._all_wall, self._normals, self.normal3)
 
     def _positions(self, layer: _Layer, x: np.ndarray) -> None:
         if layer.periodic is not None:

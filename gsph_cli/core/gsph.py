@@ -11,16 +11,16 @@ import time
 
 import numpy as np
 
-from gsph_cli.core.density import summed_materials
+from gsph_cli.core.density import summation_density, summed_materials, volume_smoothing_length
 from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
-from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, half_step_states)
-from gsph_cli.core.integrate import predicted_positions
+from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
+                                 pair_riemann, sph_gradients)
+from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
 from gsph_cli.core.stepper import Stepper
-from gsph_cli.core.gsph_stages import density_stage, end_stage, gradient_stage, hydrodynamic_stage
 
 _GRADIENT_KINDS = ("vector", "vector", "gradient")  # ghost rows of grad rho, grad P, grad v
 _HALF_KINDS = ("scalar", "scalar", "vector")  # of the half-step rho, P, v
@@ -60,28 +60,39 @@ class GodunovStepper(Stepper):
         self._no_gradients = Gradients(np.zeros((1, d)), np.zeros((1, d)), np.zeros((1, d, d)))  # never read
 
     def step(self, dt: float) -> None:
-        """The stages in order; each reads the State st (the buffers, ghost rows included). The
-        hydrodynamic ones are a jitted call each (core.gsph_stages)."""
+        """The stages in order; each reads the State st (the buffers, ghost rows included)."""
         t0 = time.perf_counter()
         rows, pairs, t0 = self._neighbours(t0)  # ghost rows, pair lists
-        st, s, n = self.state(), self.scheme, self.p.n
-        if self.summation:  # eq D1, then P and c
-            density_stage(n, st, self.mt, pairs, self.summed, s.kernel, self.rz, self.ghost_rows)
+        st = self.state()
+        if self.summation:
+            self._summation_density(st, pairs)  # eq D1
             t0 = self.times.add("density", t0)
-        grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)  # V_j; eq 21; hancock: t + dt/2
-        self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20, the update of eq 28
+        self._volumes(st, rows)
+        grads, half, t0 = self._gradient_stage(st, pairs, dt, rows, t0)  # eq 21; hancock: t + dt/2
+        self._hydrodynamic_stage(st, pairs, dt, grads, half)  # Riemann problems, eq 20
         t0 = self.times.add("hydrodynamic", t0)
+        hydrodynamic_update(self.p.n, dt, st, self.rates, self.scheme.conservative_energy, self.rz)  # eq 28
+        t0 = self.times.add("update", t0)
         if self.strength:  # section 6.2, at rho~
             self._refresh(st.v, "vector")
             self._refresh(st.rho)
             self._deviatoric_stage(st, pairs, dt, rows)
             t0 = self.times.add("deviatoric", t0)
-        # eqs 35, 36, the EOS; eq D2
-        end_stage(n, dt, st, self.rates, self.h_max, self.mt, self.summation, self.summed, s.smoothing_factor,
-                  self.rz)
+        end_of_step_update(self.p.n, dt, st, self.rates, self.h_max, self.mt)  # eqs 35, 36, the EOS
+        if self.summation:
+            volume_smoothing_length(self.p.n, st, self.summed, self.scheme.smoothing_factor, self.h_max,
+                                    self.rz)  # eq D2
         self._finish(dt, t0)
 
     # -- stages ---------------------------------------------------------------------
+
+    def _summation_density(self, st: State, pairs: Pairs) -> None:
+        """The gases' rho from the kernel sum (core.density, eq D1), then their P and c, and the
+        ghost rows of all three."""
+        summation_density(self.p.n, st, pairs, self.summed, self.scheme.kernel, self.rz)
+        self.refresh_eos()
+        for a in (st.rho, st.p, st.c):
+            self._refresh(a)
 
     def _refresh_group(self, group, kinds) -> None:
         for a, kind in zip(group, kinds):
@@ -93,11 +104,11 @@ class GodunovStepper(Stepper):
         Euler has neither (placeholders, never read)."""
         s, b, n = self.scheme, self._buf, self.p.n
         grads, half = self._no_gradients, HalfStep(st.rho, st.p, st.v)
-        if self.gradients:
-            grads = Gradients(b["grad_rho"], b["grad_p"], b["grad_v"])
-        gradient_stage(n, rows, st, pairs, self.rz, self.gradients, s.half_step, self.minv, grads, self.ghost_rows)
         if not self.gradients:
             return grads, half, t0
+        grads = Gradients(b["grad_rho"], b["grad_p"], b["grad_v"])
+        sph_gradients(n, st, pairs, s.half_step, self.minv, grads)
+        self._refresh_group(grads, _GRADIENT_KINDS)
         t0 = self.times.add("gradients", t0)
         if not s.half_step:
             return grads, half, t0
@@ -120,10 +131,11 @@ class GodunovStepper(Stepper):
         return grads, half, self.times.add("gradients", t0)
 
     def _hydrodynamic_stage(self, st: State, pairs: Pairs, dt: float, grads: Gradients, half: HalfStep) -> None:
-        """The pairs' Riemann problems, the rates of eq (20), then v~, e~, rho~ (eq 28)."""
+        """The pairs' Riemann problems, then the rates of eq (20)."""
         if self.star.shape[0] < pairs.nbr.shape[0]:
             self.star = np.empty((pairs.nbr.shape[0], self.star.shape[1]))
-        hydrodynamic_stage(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star, self.rates)
+        pair_riemann(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star)
+        godunov_rates(self.p.n, st, pairs, self.star, self.rz, self.rates)
 
     def _weighted(self, st: State, tau: np.ndarray, rows: int):
         """The stress and density of the deviatoric force and work sums: in rz r tau and rho r

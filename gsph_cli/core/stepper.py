@@ -34,7 +34,7 @@ import numpy as np
 from gsph_cli.core.density import DENSITY_CONTINUITY
 from gsph_cli.core.deviatoric import areas, volumes
 from gsph_cli.core.fields import EXTENDED
-from gsph_cli.core.ghosts import Boundaries, no_ghost_rows
+from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.guard import scan_particles
 from gsph_cli.core.integrate import Rates, cfl_time_step, update_pressure
 from gsph_cli.core.neighbours import NeighbourSearch, Pairs, cell_keys
@@ -92,7 +92,6 @@ class Stepper:
         self.rz = scheme.axisymmetric
         n, d = particles.n, particles.dimension
         self.search = NeighbourSearch(d, self.kappa, scheme.kernel)
-        self.ghost_rows = no_ghost_rows(n, d)  # the step's ghost rows for jitted code (_neighbours)
         self.h_max = particles.h0 * scheme.h_max_factor
         self.rates = Rates(np.zeros((n, d)), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, d)))
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
@@ -202,7 +201,6 @@ class Stepper:
             _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(self.p.h.max()), self._reserve)
             for a, kind in self._ghosted:
                 self.boundaries.refresh(a, kind)
-            self.ghost_rows = self.boundaries.rows()
             t0 = self.times.add("ghosts", t0)
         b = self._buf
         pairs = self.search.build(b["x"][:m], b["h"][:m], n)

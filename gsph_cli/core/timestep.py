@@ -90,7 +90,7 @@ def hoop_limit(i, x, v, h, c):
 
 
 @njit(cache=True, parallel=True)
-def time_step_votes(n, st, mt, cfl, rates, dt_last, factor, rz=False):
+def time_step_votes(n, st, mt, cfl, rates, dt_last, factor, rz):
     """The CFL bound and the rate limits in one pass over the particles (one parallel region
     a step, not two): (dt, i) of the CFL step as integrate.cfl_time_step gives it, then (dt,
     limiter, i) of the smallest rate limit, ACCELERATION, DENSITY_RATE or (rz) HOOP;
@@ -138,7 +138,7 @@ def time_step_votes(n, st, mt, cfl, rates, dt_last, factor, rz=False):
 
 
 @njit(cache=True, parallel=True)
-def particle_time_steps(n, st, mt, cfl, rates, dt_last, factor, out, rz=False):
+def particle_time_steps(n, st, mt, cfl, rates, dt_last, factor, out, rz):
     """out[i]: the step particle i alone allows, its CFL limit and (factor > 0 and a last
     step dt_last > 0) its rate limits, in rz the hoop rate's too; the minimum over i is the
     run's step. For the diagnosis of a collapsed step: which particles hold it down."""
