@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.cli import main
 from gsph_cli.core.density import summation_density
 from gsph_cli.core.neighbours import NeighbourSearch
 from gsph_cli.core.state import State
