@@ -12,6 +12,7 @@ from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.core.hydro import RIEMANN_CODES
 from gsph_cli.core.state import MaterialTable, Particles
 from gsph_cli.core.stepper import SchemeConfig
+from gsph_cli.core.tlsph import TotalLagrangianStepper
 from gsph_cli.deck import DeckError, DeckIssue
 from gsph_cli.lattice import inside_shape, layout, unit
 from gsph_cli.materials import N_EOS_PARAMETERS, N_STRENGTH_PARAMETERS, material_rows
@@ -38,8 +39,9 @@ class Case:
     t_end: float
     dt_min_fraction: float
     rate_limit: float  # the scheme's rate_limit (0 = off)
-    method: str  # "gsph" or "avsph"
+    method: str  # "gsph", "avsph" or "tlsph"
     av: tuple[float, float]  # Monaghan's (alpha, beta), AVSPH only
+    tl: tuple[float, float, float]  # TLSPH: hourglass alpha, the bulk viscosity's linear and quadratic coefficients
     domain: tuple[np.ndarray, np.ndarray] | None  # (lower, upper) corners
     scheme: SchemeConfig
     materials: MaterialTable
@@ -58,6 +60,11 @@ class Case:
         if self.method == "avsph":
             return ArtificialViscosityStepper(particles, self.materials, self.scheme, self.boundaries(), *self.av,
                                               reorder=reorder)
+        if self.method == "tlsph":  # its walls mirror the reference state; the rz axis needs no images
+            walls = wall_planes(self.deck["walls"])
+            return TotalLagrangianStepper(particles, self.materials, self.scheme,
+                                          Boundaries(self.dimension, walls, self.periodic), self.tl[0], self.tl[1:],
+                                          reorder=reorder)
         return GodunovStepper(particles, self.materials, self.scheme, self.boundaries(), reorder)
 
     def boundaries(self) -> Boundaries:
@@ -92,6 +99,7 @@ def build_case(deck: dict) -> Case:
         rate_limit=deck["scheme"]["rate_limit"],
         method=deck["scheme"]["kind"],
         av=(deck["scheme"]["av_alpha"], deck["scheme"]["av_beta"]),
+        tl=(s["hourglass"], s["q_linear"], s["q_quadratic"]),
         domain=(np.array(deck["case"]["domain"]["min"]), np.array(deck["case"]["domain"]["max"]))
         if "domain" in deck["case"] else None,
         scheme=scheme,

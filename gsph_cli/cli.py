@@ -188,18 +188,23 @@ def _describe(case, deck: dict) -> list[str]:
     geometry = "axisymmetric (r, z)" if deck["case"]["geometry"] == "rz" else f"{case.dimension}D cartesian"
     if case.method == "avsph":
         method = f"AVSPH (alpha, beta) = {case.av}"
+    elif case.method == "tlsph":
+        method = (f"TLSPH, hourglass alpha {s['hourglass']:g}, bulk viscosity ({s['q_linear']:g}, "
+                  f"{s['q_quadratic']:g}), kick-drift-kick")
     else:
         method = (f"GSPH, {s['riemann']} Riemann solver, reconstruction {s['reconstruction']}, "
                   f"time integration {s['time_integration']}")
     strength = case.materials.any_strength
     stages = "hydrodynamic + deviatoric (strength)" if strength else "hydrodynamic only (no material has strength)"
-    if strength and case.scheme.deviatoric_kernel != case.scheme.kernel:
+    if case.method == "tlsph":
+        stages = f"a single one, the stress of the deformation gradient (kernel {s['kernel']})"
+    elif strength and case.scheme.deviatoric_kernel != case.scheme.kernel:
         stages += f", kernel switch {s['kernel']} -> {s['deviatoric_kernel']}"
     materials = ", ".join(f"{name} ({m['eos']['kind']}" + (f", {m['strength']['kind']})" if "strength" in m else ")")
                           for name, m in deck["materials"].items())
     ghosts = [f"{len(deck['walls'])} wall(s)"] if deck["walls"] else []
     ghosts += [f"periodic axis {per['axis']}" for per in deck["periodic"]]
-    if deck["case"]["geometry"] == "rz":
+    if deck["case"]["geometry"] == "rz" and case.method != "tlsph":
         ghosts.append("the axis mirror")
     return [f"geometry {geometry}; {method}", f"stages: {stages}", f"materials: {materials}",
             f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}"]
@@ -303,6 +308,10 @@ def _run(deck: dict, args, err: Console, guard: SignalGuard) -> int:
     case = build_case(deck)
     particles = _initial_particles(case, args.deck)
     restart = run_id = None
+    if args.restart is not None and case.method == "tlsph":
+        err.print(f'error: --restart {args.restart}: scheme.kind = "tlsph" cannot restart (a snapshot does not '
+                  'hold the reference state its neighbours and F are measured from); rerun from t = 0')
+        return EXIT_BAD_INPUT
     if args.restart is not None:
         loaded = _load_restart(args.restart, case, particles.n, args.force_restart, err)
         if loaded is None:

@@ -284,7 +284,7 @@ NEW_KEYS = [
     ("scheme.rate_limit=-1", "scheme.rate_limit: must be >= 0, got -1"),
     ("scheme.av_alpha=-1", "scheme.av_alpha: must be >= 0, got -1"),
     ("scheme.av_beta=true", "scheme.av_beta: must be a number, got true"),
-    ("scheme.kind=sph", 'scheme.kind: must be one of "gsph", "avsph", got "sph"'),
+    ("scheme.kind=sph", 'scheme.kind: must be one of "gsph", "avsph", "tlsph", got "sph"'),
     ("bodies.1.carve=1", "bodies.1.carve: must be true or false, got 1"),
     ("periodic=[{axis=1, min=0.0, max=1.0}]", "periodic.0.axis: must be below case.dimension = 1, got 1"),
     ("periodic=[{axis=0, min=1.0, max=0.0}]", "periodic.0.max: must exceed periodic.0.min"),

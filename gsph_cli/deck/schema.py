@@ -60,7 +60,18 @@ SCHEME = Section(
     {
         "kind": Value("str", "Method: 'gsph', the modified Godunov SPH of Connolly & Iannucci; 'avsph', standard "
                       "SPH with Monaghan's artificial viscosity (the paper's baseline; riemann and reconstruction "
-                      "do not apply).", default="gsph", choices=("gsph", "avsph")),
+                      "do not apply); 'tlsph', total Lagrangian SPH for solids: neighbours and kernel gradients of "
+                      "the t = 0 state, the stress of the deformation gradient, hourglass control and a bulk "
+                      "viscosity (no gases, no restart; walls are mirrors the body slides on but cannot leave).",
+                      default="gsph", choices=("gsph", "avsph", "tlsph")),
+        "hourglass": Value("float", "TLSPH: the hourglass control coefficient alpha (Ganzenmüller 2015), the "
+                           "stiffness of the pair springs in units of the p-wave modulus; 0 = off.",
+                           default=1.0, check=at_least(0.0)),
+        "q_linear": Value("float", "TLSPH: the bulk viscosity's linear coefficient, q = rho (q_quadratic l^2 div^2 - "
+                          "q_linear c l div) on compression, l the current particle spacing.", default=0.06,
+                          check=at_least(0.0)),
+        "q_quadratic": Value("float", "TLSPH: the bulk viscosity's quadratic coefficient (q_linear's formula).",
+                             default=1.5, check=at_least(0.0)),
         "av_alpha": Value("float", "AVSPH: Monaghan's linear viscosity coefficient alpha (the paper's a).",
                           default=1.0, check=at_least(0.0)),
         "av_beta": Value("float", "AVSPH: Monaghan's quadratic viscosity coefficient beta (the paper's b).",

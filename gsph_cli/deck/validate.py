@@ -422,9 +422,14 @@ def _check_consistency(deck: dict, r: _Resolver) -> None:
     dim = deck["case"]["dimension"]
     materials = deck["materials"]
     scheme = deck["scheme"]
-    if scheme["kind"] == "avsph" and scheme["density"] == "summation":
-        r.fail(("scheme", "density"), 'the summation density is for kind = "gsph" (AVSPH keeps the continuity '
-                                      'density), got "summation"')
+    if scheme["kind"] != "gsph" and scheme["density"] == "summation":
+        own = "AVSPH keeps the continuity density" if scheme["kind"] == "avsph" else "TLSPH's is rho0 / det F"
+        r.fail(("scheme", "density"), f'the summation density is for kind = "gsph" ({own}), got "summation"')
+    if scheme["kind"] == "tlsph":
+        gases = [name for name, m in materials.items() if is_gas(m["eos"]["kind"])]
+        if gases:
+            r.fail(("scheme", "kind"), f'"tlsph" follows a reference state, which a gas\'s flow leaves; material '
+                                       f'{show(gases[0])} is a gas ({materials[gases[0]]["eos"]["kind"]}), got "tlsph"')
     names = set()
     for k, body in enumerate(deck["bodies"]):
         path = ("bodies", k)

@@ -99,8 +99,11 @@ def header_lines(case, deck_path: Path, particles: int, threads: int, out_dir: P
         hydro = f"AVSPH (alpha {s['av_alpha']:g}, beta {s['av_beta']:g}), kernel {s['kernel']}"
     else:
         hydro = f"GSPH order {s['reconstruction']}, {s['riemann']} Riemann solver, kernel {s['kernel']}"
+    if s["kind"] == "tlsph":
+        hydro = (f"TLSPH (hourglass {s['hourglass']:g}, bulk viscosity {s['q_linear']:g} / {s['q_quadratic']:g}), "
+                 f"kernel {s['kernel']}, reference-state neighbours")
     stages = [hydro]
-    if case.materials.any_strength:
+    if case.materials.any_strength and s["kind"] != "tlsph":
         stages.append(f"deviatoric stage, kernel {s['deviatoric_kernel']}")
     bounds = []
     if case.walls is not None:
