@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The copper Taylor bar in 3D (the quarter model, decks/taylor_bar_copper_3d_quarter.toml)
 against (r, z) (decks/taylor_bar_copper_rz.toml) at equal spacing and equal h / dx, second
-order, "hancock", 80 us; and the published converged FE (21.42 mm, 7.12-7.22 mm).
+order, "hancock", 80 us, and with TLSPH (scheme.kind = "tlsph"); and the published converged
+FE (21.42 mm, 7.12-7.22 mm).
 
 Runs each configuration unless its folder holds a finished run of the same overrides, then
 prints per run: particles, steps, CPU seconds of the run's process (user + system, one
@@ -14,7 +15,8 @@ tools/bar3d_diagnosis.py RUN.
     python tools/bar3d_study.py [--out out/bar3d] [--only TEXT]
 
 On the shared 2-core machine: the 0.4 mm quarter runs take 2-6 CPU minutes each, the 0.3 mm
-ones 6-15, the rz ones well under a minute.
+ones 6-15, the rz ones well under a minute (TLSPH's: up to 10 minutes at 0.2 mm; --only tlsph
+runs its rows; the TLSPH quarter at 0.3 mm is left out: its time step collapses, see README).
 """
 
 import argparse
@@ -36,6 +38,7 @@ from gsph_cli.analysis.run_reader import RunReader  # noqa: E402
 DECKS = Path(__file__).resolve().parent.parent / "decks"
 QUARTER, RZ = "taylor_bar_copper_3d_quarter.toml", "taylor_bar_copper_rz.toml"
 O2 = ["scheme.reconstruction=2", "scheme.time_integration=hancock"]
+TL = ["scheme.kind=tlsph"]  # total Lagrangian SPH (hourglass 1, bulk viscosity 0.06 / 1.5)
 LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
 
 
@@ -59,6 +62,16 @@ RUNS = [  # (label, deck, overrides)
     ("3D 0.3 mm h/dx 1.2", QUARTER, O2 + _at(0.3e-3, 1.2)),
     ("rz 0.3 mm h/dx 2.0", RZ, _at(0.3e-3, 2.0)),
     ("3D 0.3 mm h/dx 2.0", QUARTER, O2 + _at(0.3e-3, 2.0)),
+    ("rz 0.4 mm h/dx 1.2 tlsph", RZ, TL + _at(0.4e-3, 1.2)),
+    ("3D 0.4 mm h/dx 1.2 tlsph", QUARTER, TL + _at(0.4e-3, 1.2)),
+    ("rz 0.3 mm h/dx 1.2 tlsph", RZ, TL + _at(0.3e-3, 1.2)),
+    ("rz 0.2 mm h/dx 1.2 tlsph", RZ, TL + _at(0.2e-3, 1.2)),
+    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 0", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 0.1", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0.1"]),
+    ("3D 0.4 mm h/dx 1.2 tlsph hourglass 0.1", QUARTER, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0.1"]),
+    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 3", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=3"]),
+    ("rz 0.4 mm h/dx 1.2 tlsph no bulk viscosity", RZ, TL + _at(0.4e-3, 1.2)
+     + ["scheme.q_linear=0", "scheme.q_quadratic=0"]),
 ]
 
 
