@@ -283,21 +283,12 @@ def reference_kernel_values(n, pr, h, kernel, d, W0):
 
 
 @njit(cache=True, parallel=True)
-def kick(n, half_dt, v, acc):
-    """v += dt/2 a."""
-    d = v.shape[1]
+def advance(n, dt, y, rate):
+    """y += dt rate over the first n rows: a kick (v, a, dt/2) or the drift (x, v at mid-step)."""
+    d = y.shape[1]
     for i in prange(n):
         for a in range(d):
-            v[i, a] += half_dt * acc[i, a]
-
-
-@njit(cache=True, parallel=True)
-def drift(n, dt, x, v):
-    """x += dt v (v at mid-step)."""
-    d = x.shape[1]
-    for i in prange(n):
-        for a in range(d):
-            x[i, a] += dt * v[i, a]
+            y[i, a] += dt * rate[i, a]
 
 
 @njit(cache=True, parallel=True)
@@ -416,8 +407,8 @@ class TotalLagrangianStepper(Stepper):
         self.F0[:] = b["F"][:n]
         self.P0[:] = self.P
         self.rates.v_old[:] = st.v[:n]
-        kick(n, 0.5 * dt, st.v, self.rates.acc)
-        drift(n, dt, st.x, st.v)
+        advance(n, 0.5 * dt, st.v, self.rates.acc)
+        advance(n, dt, st.x, st.v)
         self._ghosts(("x",))
         deformation_gradients(n, st.x, b["w"], self.pairs, b["L"], self.R, self.rz, b["F"])
         stress_states(n, dt, st, self.mt, self.F0, b["F"], self.P0, self.P, b["L"], b["s"], self.rho0,
@@ -425,7 +416,7 @@ class TotalLagrangianStepper(Stepper):
         self._ghosts(("c", "rho"))
         self._forces(st, heat=True)
         add_heat(n, dt, st.e, self.e_hg)
-        kick(n, 0.5 * dt, st.v, self.rates.acc)
+        advance(n, 0.5 * dt, st.v, self.rates.acc)
         t0 = self.times.add("tlsph", t0)
         self._finish(dt, t0)
 
