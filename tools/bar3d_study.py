@@ -16,7 +16,7 @@ tools/bar3d_diagnosis.py RUN.
 
 On the shared 2-core machine: the 0.4 mm quarter runs take 2-6 CPU minutes each, the 0.3 mm
 ones 6-15, the rz ones well under a minute (TLSPH's: up to 10 minutes at 0.2 mm; --only tlsph
-runs its rows; the TLSPH quarter at 0.3 mm is left out: its time step collapses, see README).
+runs its rows; the TLSPH quarter at 0.3 mm (alpha = 1) is left out: its time step collapsed, see README).
 """
 
 import argparse
@@ -38,7 +38,7 @@ from gsph_cli.analysis.run_reader import RunReader  # noqa: E402
 DECKS = Path(__file__).resolve().parent.parent / "decks"
 QUARTER, RZ = "taylor_bar_copper_3d_quarter.toml", "taylor_bar_copper_rz.toml"
 O2 = ["scheme.reconstruction=2", "scheme.time_integration=hancock"]
-TL = ["scheme.kind=tlsph"]  # total Lagrangian SPH (hourglass 1, bulk viscosity 0.06 / 1.5)
+TL = ["scheme.kind=tlsph"]  # total Lagrangian SPH (hourglass 0.1, bulk viscosity 0.06 / 1.5)
 LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
 
 
@@ -64,14 +64,15 @@ RUNS = [  # (label, deck, overrides)
     ("3D 0.3 mm h/dx 2.0", QUARTER, O2 + _at(0.3e-3, 2.0)),
     ("rz 0.4 mm h/dx 1.2 tlsph", RZ, TL + _at(0.4e-3, 1.2)),
     ("3D 0.4 mm h/dx 1.2 tlsph", QUARTER, TL + _at(0.4e-3, 1.2)),
-    ("rz 0.3 mm h/dx 1.2 tlsph", RZ, TL + _at(0.3e-3, 1.2)),
     ("rz 0.2 mm h/dx 1.2 tlsph", RZ, TL + _at(0.2e-3, 1.2)),
     ("rz 0.4 mm h/dx 1.2 tlsph hourglass 0", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0"]),
-    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 0.1", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0.1"]),
-    ("3D 0.4 mm h/dx 1.2 tlsph hourglass 0.1", QUARTER, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0.1"]),
+    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 1", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=1"]),
+    ("3D 0.4 mm h/dx 1.2 tlsph hourglass 1", QUARTER, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=1"]),
+    ("rz 0.3 mm h/dx 1.2 tlsph hourglass 1", RZ, TL + _at(0.3e-3, 1.2) + ["scheme.hourglass=1"]),
+    ("rz 0.2 mm h/dx 1.2 tlsph hourglass 1", RZ, TL + _at(0.2e-3, 1.2) + ["scheme.hourglass=1"]),
     ("rz 0.4 mm h/dx 1.2 tlsph hourglass 3", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=3"]),
-    ("rz 0.4 mm h/dx 1.2 tlsph no bulk viscosity", RZ, TL + _at(0.4e-3, 1.2)
-     + ["scheme.q_linear=0", "scheme.q_quadratic=0"]),
+    ("rz 0.4 mm h/dx 1.2 tlsph hourglass 1 no bulk viscosity", RZ, TL + _at(0.4e-3, 1.2)
+     + ["scheme.hourglass=1", "scheme.q_linear=0", "scheme.q_quadratic=0"]),
 ]
 
 

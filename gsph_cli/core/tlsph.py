@@ -305,7 +305,7 @@ class TotalLagrangianStepper(Stepper):
     so `reorder` does nothing after that. hourglass: Ganzenmüller's alpha; bulk_viscosity:
     (linear, quadratic) coefficients of q, in spacings (h0 / smoothing_factor)."""
 
-    def __init__(self, particles, materials, scheme, boundaries=None, hourglass=1.0, bulk_viscosity=(0.06, 1.5),
+    def __init__(self, particles, materials, scheme, boundaries=None, hourglass=0.1, bulk_viscosity=(0.06, 1.5),
                  reorder=True):
         self.alpha = float(hourglass)
         self.q_coef = (float(bulk_viscosity[0]), float(bulk_viscosity[1]))

@@ -66,7 +66,7 @@ SCHEME = Section(
                       default="gsph", choices=("gsph", "avsph", "tlsph")),
         "hourglass": Value("float", "TLSPH: the hourglass control coefficient alpha (Ganzenmüller 2015), the "
                            "stiffness of the pair springs in units of the p-wave modulus; 0 = off.",
-                           default=1.0, check=at_least(0.0)),
+                           default=0.1, check=at_least(0.0)),
         "q_linear": Value("float", "TLSPH: the bulk viscosity's linear coefficient, q = rho (q_quadratic l^2 div^2 - "
                           "q_linear c l div) on compression, l the current particle spacing.", default=0.06,
                           check=at_least(0.0)),
