@@ -22,6 +22,7 @@ leaves any reference neighbourhood).
 """
 
 import time
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -37,6 +38,45 @@ from gsph_cli.physics.strength import deviatoric_stress_rate, double_dot, stress
 from gsph_cli.physics.total_lagrangian import (bulk_viscosity, det3, first_piola, hourglass_magnitude,
                                                hourglass_mismatch, inverse3, p_wave_modulus, pad_out_of_plane,
                                                smallest_stretch, velocity_gradient_of)
+
+
+class Reference(NamedTuple):
+    """The reference state, fixed when the stepper is made (rows: particles, then ghosts where
+    marked): the volumes w (per radian in rz) and stress scales s (R in rz, 1 otherwise) and
+    the correction matrices L of every row; per real particle the reference radius R (rz; a
+    single 1 otherwise), density, spacing and smoothing length; per reference entry the kernel
+    value W0 of the hourglass springs."""
+
+    w: np.ndarray
+    s: np.ndarray
+    L: np.ndarray
+    R: np.ndarray
+    rho0: np.ndarray
+    spacing0: np.ndarray
+    h0: np.ndarray
+    W0: np.ndarray
+
+
+class Tensors(NamedTuple):
+    """The deformation and stress of a step: F and P at its start (F0, P0) and end (rows with
+    ghosts for F, SPL = s P L and the hourglass modulus), and the bulk viscosity q."""
+
+    F0: np.ndarray
+    F: np.ndarray
+    P0: np.ndarray
+    P: np.ndarray
+    SPL: np.ndarray
+    modulus: np.ndarray
+    q: np.ndarray
+
+
+class Springs(NamedTuple):
+    """The hourglass control: Ganzenmüller's alpha, each reference entry's last spring force
+    and the particles' heating rate."""
+
+    alpha: float
+    force: np.ndarray
+    heating: np.ndarray
 
 
 @njit(cache=True, parallel=True)
@@ -64,8 +104,11 @@ def correction_matrices(n, w, pr, d, L):
 
 
 @njit(cache=True, parallel=True)
-def deformation_gradients(n, x, w, pr, L, R, rz, F):
+def deformation_gradients(n, x, pr, ref, rz, F):
     """F_i = sum_j w_j (x_j - x_i) (x) L_i g_ij = G_i L_i^T, padded (pad_out_of_plane)."""
+    w = ref.w
+    L = ref.L
+    R = ref.R
     first = pr.first
     count = pr.count
     nbr = pr.nbr
@@ -99,13 +142,25 @@ def _in_plane_jacobian(F, d, rz):
 
 
 @njit(cache=True, parallel=True)
-def stress_states(n, dt, st, mt, F0, F, P0, P, L, s, rho0, spacing0, h0, q_coef, rz, SPL, modulus, drho_dt, q):
+def stress_states(n, dt, st, mt, ref, ts, q_coef, rz, drho_dt):
     """The end of a step at every particle, from F^n (F0) and F^{n+1} (F): the Jaumann stress
     update with l = dF/dt F_mid^-1 and the return map, rho = rho0 / J, the energy's stress
     power (the trapezoid of P^n and P^{n+1}; the predictor e* = e^n + dt P^n : dF/dt / rho0
     gives the EOS its energy), p and c, the bulk viscosity, P^{n+1}, s P L for the pair forces,
     the hourglass modulus, h = h0 times the smallest stretch (the time step's spacing) and the
     density rate -rho tr l; q_i keeps the bulk viscosity. st.e holds e^n on entry."""
+    L = ref.L
+    s = ref.s
+    rho0 = ref.rho0
+    spacing0 = ref.spacing0
+    h0 = ref.h0
+    F0 = ts.F0
+    F = ts.F
+    P0 = ts.P0
+    P = ts.P
+    SPL = ts.SPL
+    modulus = ts.modulus
+    q = ts.q
     v = st.v
     rho = st.rho
     p = st.p
@@ -190,10 +245,18 @@ def _scaled_stress_times_correction(P, L, s, out):
 
 
 @njit(cache=True, parallel=True)
-def current_stresses(n, st, mt, F, P, L, s, h0, q, SPL, modulus):
+def current_stresses(n, st, mt, ref, ts):
     """P, s P L, the hourglass modulus and h of the state as it stands (the stress of the
-    particles' tau, p and bulk viscosity q): the start of a run, of a step after the state
-    was set from outside, or of a new reference state."""
+    particles' tau, p and bulk viscosity q): the start of a run or of a step after the state
+    was set from outside."""
+    L = ref.L
+    s = ref.s
+    h0 = ref.h0
+    F = ts.F
+    P = ts.P
+    SPL = ts.SPL
+    modulus = ts.modulus
+    q = ts.q
     rho = st.rho
     p = st.p
     c = st.c
@@ -217,12 +280,22 @@ def current_stresses(n, st, mt, F, P, L, s, h0, q, SPL, modulus):
 
 
 @njit(cache=True, parallel=True)
-def pair_forces(n, st, pr, w, s, SPL, P, F, modulus, W0, alpha, rz, hg, acc, e_hg, heat):
+def pair_forces(n, st, pr, ref, ts, springs, rz, acc, heat):
     """a_i = (sum_j w_i w_j (s_i P_i L_i + s_j P_j L_j) g_ij + hourglass - [rz] w_i P_tt e_r) / m_i
     over the reference pairs; hg[k] keeps each entry's hourglass force. With heat, e_hg[i] is
     the hourglass heating rate per unit mass, -1/2 sum_j (f_ij^n + f_ij^{n+1})/2 . (v_i - v_j)
     / m_i, at the velocities given (the mid-step ones): the work the pair springs take from
     the motion, so that total energy is kept."""
+    w = ref.w
+    s = ref.s
+    W0 = ref.W0
+    F = ts.F
+    P = ts.P
+    SPL = ts.SPL
+    modulus = ts.modulus
+    alpha = springs.alpha
+    hg = springs.force
+    e_hg = springs.heating
     x = st.x
     v = st.v
     m = st.m
@@ -341,26 +414,26 @@ class TotalLagrangianStepper(Stepper):
         b = self._buf
         self.X = b["X"]
         self.X[:m] = x[:m]
-        self.rho0 = p.rho.copy()
-        self.h0_ref = p.h.copy()
         if self.rz:
-            self.R = self.X[:, 0].copy()
-            self.R[m:] = 1.0
-            b["w"][:m] = b["m"][:m] / (b["rho"][:m] * self.R[:m])
-            b["s"][:m] = self.R[:m]
+            R = self.X[:, 0].copy()
+            R[m:] = 1.0
+            b["w"][:m] = b["m"][:m] / (b["rho"][:m] * R[:m])
+            b["s"][:m] = R[:m]
         else:
-            self.R = np.ones(1)
+            R = np.ones(1)
             b["w"][:m] = b["m"][:m] / b["rho"][:m]
             b["s"][:m] = 1.0
-        self.spacing0 = p.h / self.scheme.smoothing_factor
         self.pairs = self.search.build(np.ascontiguousarray(x[:m]), np.ascontiguousarray(b["h"][:m]), n)
         self.pair_count = self.search.pairs
         entries = self.pairs.nbr.shape[0]
-        self.W0 = np.zeros(entries)
-        reference_kernel_values(n, self.pairs, b["h"][:m], self.scheme.kernel, d, self.W0)
-        self.hg = np.zeros((entries, d))
+        W0 = np.zeros(entries)
+        reference_kernel_values(n, self.pairs, b["h"][:m], self.scheme.kernel, d, W0)
         correction_matrices(n, b["w"], self.pairs, d, b["L"])
         self._refresh(b["L"], "deviator")
+        self.ref = Reference(b["w"], b["s"], b["L"], R, p.rho.copy(), p.h / self.scheme.smoothing_factor,
+                             p.h.copy(), W0)
+        self.tensors = Tensors(self.F0, b["F"], self.P0, self.P, b["SPL"], b["modulus"], self.q)
+        self.springs = Springs(self.alpha, np.zeros((entries, d)), self.e_hg)
         self._built = True
 
     @property
@@ -383,36 +456,32 @@ class TotalLagrangianStepper(Stepper):
             self._refresh(self._buf[name], EXTENDED_KIND.get(name, "deviator"))
 
     def _forces(self, st, heat: bool) -> None:
-        b = self._buf
         self._ghosts(("x", "v", "F", "SPL", "modulus"))
-        pair_forces(self.p.n, st, self.pairs, b["w"], b["s"], b["SPL"], self.P, b["F"], b["modulus"], self.W0,
-                    self.alpha, self.rz, self.hg, self.rates.acc, self.e_hg, heat)
+        pair_forces(self.p.n, st, self.pairs, self.ref, self.tensors, self.springs, self.rz, self.rates.acc, heat)
 
     def evaluate(self) -> None:
         """F, P and the forces (rates.acc) of the state as it stands."""
-        st, b, n = self.state(), self._buf, self.p.n
+        st, n = self.state(), self.p.n
         self._ghosts(("x",))
-        deformation_gradients(n, st.x, b["w"], self.pairs, b["L"], self.R, self.rz, b["F"])
-        current_stresses(n, st, self.mt, b["F"], self.P, b["L"], b["s"], self.h0_ref, self.q, b["SPL"],
-                         b["modulus"])
+        deformation_gradients(n, st.x, self.pairs, self.ref, self.rz, self.tensors.F)
+        current_stresses(n, st, self.mt, self.ref, self.tensors)
         self._ghosts(("c", "rho"))
         self._forces(st, heat=False)
         self._fresh = True
 
     def step(self, dt: float) -> None:
         t0 = time.perf_counter()
-        st, n, b = self.state(), self.p.n, self._buf
+        st, n, ts = self.state(), self.p.n, self.tensors
         if not self._fresh:
             self.evaluate()
-        self.F0[:] = b["F"][:n]
+        self.F0[:] = ts.F[:n]
         self.P0[:] = self.P
         self.rates.v_old[:] = st.v[:n]
         advance(n, 0.5 * dt, st.v, self.rates.acc)
         advance(n, dt, st.x, st.v)
         self._ghosts(("x",))
-        deformation_gradients(n, st.x, b["w"], self.pairs, b["L"], self.R, self.rz, b["F"])
-        stress_states(n, dt, st, self.mt, self.F0, b["F"], self.P0, self.P, b["L"], b["s"], self.rho0,
-                      self.spacing0, self.h0_ref, self.q_coef, self.rz, b["SPL"], b["modulus"], self.rates.drho_dt, self.q)
+        deformation_gradients(n, st.x, self.pairs, self.ref, self.rz, ts.F)
+        stress_states(n, dt, st, self.mt, self.ref, ts, self.q_coef, self.rz, self.rates.drho_dt)
         self._ghosts(("c", "rho"))
         self._forces(st, heat=True)
         add_heat(n, dt, st.e, self.e_hg)
