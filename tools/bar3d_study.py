@@ -15,8 +15,10 @@ tools/bar3d_diagnosis.py RUN.
     python tools/bar3d_study.py [--out out/bar3d] [--only TEXT]
 
 On the shared 2-core machine: the 0.4 mm quarter runs take 2-6 CPU minutes each, the 0.3 mm
-ones 6-15, the rz ones well under a minute (TLSPH's: up to 10 minutes at 0.2 mm; --only tlsph
-runs its rows; the TLSPH quarter at 0.3 mm (alpha = 1) is left out: its time step collapsed, see README).
+ones 6-15, the rz ones well under a minute (TLSPH's: up to 10 minutes at 0.2 mm, its 3D quarter
+at 0.3 mm 17-27 minutes, its full 3D model at 0.4 mm 17; --only tlsph runs its rows, whose label
+names alpha where it is not the default 0.1; the TLSPH quarter at 0.3 mm with alpha = 1 is left
+out: its time step collapsed, see README).
 """
 
 import argparse
@@ -36,7 +38,7 @@ from gsph_cli.analysis.observables import bar_length, face_radius  # noqa: E402
 from gsph_cli.analysis.run_reader import RunReader  # noqa: E402
 
 DECKS = Path(__file__).resolve().parent.parent / "decks"
-QUARTER, RZ = "taylor_bar_copper_3d_quarter.toml", "taylor_bar_copper_rz.toml"
+QUARTER, RZ, FULL = "taylor_bar_copper_3d_quarter.toml", "taylor_bar_copper_rz.toml", "taylor_bar_copper_3d.toml"
 O2 = ["scheme.reconstruction=2", "scheme.time_integration=hancock"]
 TL = ["scheme.kind=tlsph"]  # total Lagrangian SPH (hourglass 0.1, bulk viscosity 0.06 / 1.5)
 LENGTH_FE, FACE_FE = 21.42e-3, (7.12e-3, 7.22e-3)
@@ -64,8 +66,15 @@ RUNS = [  # (label, deck, overrides)
     ("3D 0.3 mm h/dx 2.0", QUARTER, O2 + _at(0.3e-3, 2.0)),
     ("rz 0.4 mm h/dx 1.2 tlsph", RZ, TL + _at(0.4e-3, 1.2)),
     ("3D 0.4 mm h/dx 1.2 tlsph", QUARTER, TL + _at(0.4e-3, 1.2)),
+    ("rz 0.3 mm h/dx 1.2 tlsph", RZ, TL + _at(0.3e-3, 1.2)),
+    ("3D 0.3 mm h/dx 1.2 tlsph", QUARTER, TL + _at(0.3e-3, 1.2)),
     ("rz 0.2 mm h/dx 1.2 tlsph", RZ, TL + _at(0.2e-3, 1.2)),
     ("rz 0.4 mm h/dx 1.2 tlsph hourglass 0", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("3D 0.4 mm h/dx 1.2 tlsph hourglass 0", QUARTER, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("full 3D 0.4 mm h/dx 1.2 tlsph hourglass 0", FULL, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("rz 0.3 mm h/dx 1.2 tlsph hourglass 0", RZ, TL + _at(0.3e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("3D 0.3 mm h/dx 1.2 tlsph hourglass 0", QUARTER, TL + _at(0.3e-3, 1.2) + ["scheme.hourglass=0"]),
+    ("rz 0.2 mm h/dx 1.2 tlsph hourglass 0", RZ, TL + _at(0.2e-3, 1.2) + ["scheme.hourglass=0"]),
     ("rz 0.4 mm h/dx 1.2 tlsph hourglass 1", RZ, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=1"]),
     ("3D 0.4 mm h/dx 1.2 tlsph hourglass 1", QUARTER, TL + _at(0.4e-3, 1.2) + ["scheme.hourglass=1"]),
     ("rz 0.3 mm h/dx 1.2 tlsph hourglass 1", RZ, TL + _at(0.3e-3, 1.2) + ["scheme.hourglass=1"]),
