@@ -411,14 +411,16 @@ velocity = [-150.0, -100.0, 200.0]
     assert np.all(end.momentum[:2] > 0.8 * start.momentum[:2])  # the walls pushed back (momenta < 0)
 
 
-@pytest.mark.parametrize("order", [1, 2])
-def test_quarter_copper_bar_deck_follows_the_full_bar(order):
+@pytest.mark.parametrize("scheme", [["scheme.reconstruction=1"], ["scheme.reconstruction=2"],
+                                    ["scheme.kind=tlsph", "scheme.hourglass=1"]], ids=["order1", "order2", "tlsph"])
+def test_quarter_copper_bar_deck_follows_the_full_bar(scheme):
     """decks/taylor_bar_copper_3d_quarter.toml against decks/taylor_bar_copper_3d.toml, coarse
     and through the impact's first two microseconds: three perpendicular walls (the target
     and the two symmetry planes) meet at the impact point, so the triple-corner images are
     exercised with strength; the quarter's particles follow their full-model twins to
-    round-off."""
-    sets = ["bodies.*.spacing=0.8e-3", "case.t_end=2e-6", f"scheme.reconstruction={order}"]
+    round-off. With TLSPH the images are those of the reference state, moved with their
+    sources, and the hourglass springs reach across the planes too."""
+    sets = ["bodies.*.spacing=0.8e-3", "case.t_end=2e-6"] + scheme
     runs = []
     for name in ("taylor_bar_copper_3d.toml", "taylor_bar_copper_3d_quarter.toml"):
         sim = Simulation(build_case(load_deck(DECKS / name, sets)), None)
