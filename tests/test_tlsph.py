@@ -2,8 +2,9 @@
 for affine maps (free surfaces, 2D, 3D and rz with its hoop stretch), affine motion stretches
 no hourglass spring and a kinked one pulls back, a rotation's velocity gradient is a spin,
 momentum and the integrator's shadow energy are kept to round-off in a free body, the
-elastic standing wave keeps the period of c_L with no lattice factor, a plate impact reaches the Hugoniot, and
-the deck and the CLI refuse what TLSPH cannot do."""
+elastic standing wave keeps the period of c_L with no lattice factor, a plate impact reaches
+the Hugoniot, the time step's smallest stretch, det and inverse are LAPACK's, and the deck and
+the CLI refuse what TLSPH cannot do."""
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from gsph_cli.case import build_case
 from gsph_cli.cli import main
 from gsph_cli.deck import DeckError, load_deck, resolve
 from gsph_cli.deck.validate import parse_toml
-from gsph_cli.physics.total_lagrangian import inverse3, velocity_gradient_of
+from gsph_cli.physics.total_lagrangian import det3, inverse3, smallest_stretch, velocity_gradient_of
 from gsph_cli.runner.simulation import Totals
 from tests.conftest import DECKS
 from gsph_cli.analysis.standing_wave import PERIOD, wave_case
@@ -129,6 +130,26 @@ def test_velocity_gradient_of_a_rotation_is_a_spin():
     assert lv[0, 0] == pytest.approx(0.02 / 1.01 / dt, rel=1e-14)
 
 
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_closed_forms_match_lapack(d):
+    """The time step's smallest stretch (closed form in 2D, Smith's eigenvalues in 3D) is the
+    least singular value of F's d x d block, and det3 / inverse3 are LAPACK's, for random
+    deformation gradients from near-singular to strongly sheared, and for pure rotations
+    (a repeated Gram eigenvalue, the branch p2 = 0)."""
+    rng = np.random.default_rng(7)
+    out = np.zeros((3, 3))
+    cases = [np.eye(3) + rng.normal(scale=s, size=(3, 3)) for s in (1e-3, 0.3, 1.0, 3.0) for _ in range(50)]
+    a = 0.7
+    cases.append(np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]]))
+    for F in cases:
+        least = np.linalg.svd(F[:d, :d], compute_uv=False).min()
+        assert smallest_stretch(F, d) == pytest.approx(least, rel=1e-7, abs=1e-7 * np.abs(F).max())
+        assert det3(F) == pytest.approx(np.linalg.det(F), rel=1e-12, abs=1e-14)
+        if abs(np.linalg.det(F)) > 1e-6:
+            inverse3(F, out)
+            np.testing.assert_allclose(out, np.linalg.inv(F), rtol=0, atol=1e-10 * np.abs(np.linalg.inv(F)).max())
+
+
 @pytest.mark.parametrize("shape", ["2d", "rz"])
 def test_free_body_keeps_momentum_and_the_shadow_energy(shape):
     """A free block with random velocities (plastic flow, bulk viscosity and hourglass springs
@@ -207,6 +228,8 @@ def test_plate_impact_reaches_the_hugoniot():
     (["scheme.kind=tlsph", "scheme.density=summation"],
      'scheme.density: the summation density is for kind = "gsph" (TLSPH\'s is rho0 / det F), got "summation"'),
     (["scheme.kind=tlsph", "scheme.hourglass=-1"], "scheme.hourglass"),
+    (["scheme.kind=tlsph", "scheme.q_linear=-0.1"], "scheme.q_linear"),
+    (["scheme.kind=tlsph", "scheme.q_quadratic=-1"], "scheme.q_quadratic"),
 ])
 def test_deck_refuses_what_tlsph_cannot_do(small_deck, overrides, expected):
     with pytest.raises(DeckError) as info:

@@ -97,11 +97,11 @@ def header_lines(case, deck_path: Path, particles: int, threads: int, out_dir: P
         {1: "1D", 2: "2D plane strain", 3: "3D"}[d]
     if s["kind"] == "avsph":
         hydro = f"AVSPH (alpha {s['av_alpha']:g}, beta {s['av_beta']:g}), kernel {s['kernel']}"
-    else:
-        hydro = f"GSPH order {s['reconstruction']}, {s['riemann']} Riemann solver, kernel {s['kernel']}"
-    if s["kind"] == "tlsph":
+    elif s["kind"] == "tlsph":
         hydro = (f"TLSPH (hourglass {s['hourglass']:g}, bulk viscosity {s['q_linear']:g} / {s['q_quadratic']:g}), "
                  f"kernel {s['kernel']}, reference-state neighbours")
+    else:
+        hydro = f"GSPH order {s['reconstruction']}, {s['riemann']} Riemann solver, kernel {s['kernel']}"
     stages = [hydro]
     if case.materials.any_strength and s["kind"] != "tlsph":
         stages.append(f"deviatoric stage, kernel {s['deviatoric_kernel']}")
