@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
-                                      mirror_entry)
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys
 from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4, kernel_dwdr
@@ -66,7 +65,7 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
     near, r = brute_force(x, h, 2.0)
     for build in range(3):  # the first build sizes the slots, later ones reuse them
         x_step = x + 1e-3 * build
-        first, count, _, nbr, geo = search.build(x_step, h, n)
+        first, count, nbr, geo = search.build(x_step, h, n)
         for i in range(n):
             ks = range(first[i], first[i] + count[i])
             js = nbr[first[i]:first[i] + count[i]]
@@ -81,26 +80,65 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
     assert start[-1] == near.sum() and len(index) == near.sum()
 
 
+def _other_ends(first, count, nbr, n):
+    """For every entry k of the real lists (i lists j), the entry of i in j's list (-1: none,
+    or j is a ghost, which has no list)."""
+    where = {}
+    for i in range(n):
+        for k in range(first[i], first[i] + count[i]):
+            where[(i, int(nbr[k]))] = k
+    ends = np.full(nbr.shape[0], -1)
+    for (i, j), k in where.items():
+        ends[k] = where.get((j, i), -1)
+    return ends
+
+
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_every_entry_has_its_mirror(dim):
-    """The lists are symmetric, and mirror_entry finds the other end of every pair in the
-    stencil cell at the opposite offset (the Riemann problem of a pair is solved once and
-    written at both entries)."""
+    """The lists are symmetric: j lists i whenever i lists j, with the same r and dW/dr and the
+    opposite n, bit for bit (each end of a pair computes its share of the pair's force)."""
     rng = np.random.default_rng(7)
     n = 300
     x = rng.random((n, dim)) * np.array([1.0, 0.5, 0.3][:dim])
     h = 0.02 + 0.06 * rng.random(n)
     search = NeighbourSearch(dim, 2.0, M4)
     for build in range(2):  # slots sized exactly, then lists that overflow
-        first, count, block, nbr, geo = search.build(x + 1e-3 * build, h, n)
+        first, count, nbr, geo = search.build(x + 1e-3 * build, h, n)
+        ends = _other_ends(first, count, nbr, n)
         for i in range(n):
-            assert block[i, 0] == 0 and block[i, -1] == count[i]
-            for o in range(block.shape[1] - 1):
-                for k in range(first[i] + block[i, o], first[i] + block[i, o + 1]):
-                    km = mirror_entry(nbr[k], i, o, first, block, nbr)
-                    assert km >= 0 and nbr[km] == i
-                    assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
-                    assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
+            for k in range(first[i], first[i] + count[i]):
+                km = ends[k]
+                assert km >= 0 and nbr[km] == i
+                assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
+                assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
+
+
+@pytest.mark.parametrize("deck, overrides", [
+    ("taylor_bar_gsph.toml", ["bodies.*.spacing=0.5e-3"]),  # two-shock, order 1
+    ("taylor_bar_gsph_order2.toml", ["bodies.*.spacing=0.5e-3"]),  # MUSCL states
+    ("taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.8e-3"]),  # rz, Hancock, the mean pressure
+    ("sod.toml", ["bodies.*.spacing=0.02", "scheme.reconstruction=2"]),  # the exact solver
+])
+def test_each_end_solves_the_mirror_image(deck, overrides):
+    """Each entry solves its pair's Riemann problem from its own side; the two ends' solutions
+    must be mirror images bit for bit (the same P* and mean pressure, the opposite u*), or the
+    pair forces are not antisymmetric and momentum is not conserved."""
+    case = build_case(load_deck(DECKS / deck, overrides))
+    p = case.initial_particles()
+    stepper = GodunovStepper(p, case.materials, case.scheme, case.boundaries())
+    stepper.record_stars = True
+    stepper.refresh_eos()
+    for _ in range(8):  # waves running, so that the states differ from pair to pair
+        stepper.step(stepper.stable_dt())
+    pairs = stepper.search._lists()
+    ends = _other_ends(pairs.first, pairs.count, pairs.nbr, p.n)
+    k = np.flatnonzero(ends >= 0)
+    km = ends[k]
+    star = stepper.star
+    assert np.ptp(star[k, 0]) > 0.0 and np.ptp(star[k, 1]) > 0.0  # not a trivial state
+    assert np.array_equal(star[km, 0], star[k, 0])
+    assert np.array_equal(star[km, 1], -star[k, 1])
+    assert np.array_equal(star[km, 2], star[k, 2])
 
 
 def test_reorder_keeps_every_particle_whole():

@@ -6,9 +6,10 @@ acceleration, de/dt, drho/dt), with trivial arithmetic in between. Its pair entr
 are what the memory traffic of a pair loop allows on this machine; each stage's rate, from
 the stage timers of the same steps on the same problem, is given as a fraction of it.
 
-The hydrodynamic stage walks the lists twice (pair_riemann, then godunov_rates); the
-deviatoric stage three times (stress predictor, acceleration, work and corrector). The
-fractions compare a whole stage with ONE bare walk, so 100% means the stage costs one walk.
+The hydrodynamic stage walks the lists once (godunov_rates: each entry's Riemann problem,
+then the sums); the deviatoric stage three times (stress predictor, acceleration, work and
+corrector). The fractions compare a whole stage with ONE bare walk, so 100% means the stage
+costs one walk.
 
     python tools/bench_pair_ceiling.py                       # the 77k 2D Taylor bar, all threads
     python tools/bench_pair_ceiling.py --h-factor 2          # the same at h = 2 dx (about 45 neighbours)

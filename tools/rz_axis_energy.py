@@ -93,6 +93,7 @@ def instrument(stepper, ledger, dt_box):
     n_box = {}
     hydro_stage = stepper._hydrodynamic_stage
     dev_stage = stepper._deviatoric_stage
+    stepper.record_stars = True  # every entry's Riemann solution in stepper.star
 
     def hydrodynamic(st, pairs, dt, grads, half):
         hydro_stage(st, pairs, dt, grads, half)
@@ -103,7 +104,7 @@ def instrument(stepper, ledger, dt_box):
         dwdr = pairs.geo[k, GEO_DWDR]
         star = stepper.star
         p_mean = star[k, 2]
-        v_star = np.where(i < j, star[k, 1], -star[k, 1])
+        v_star = star[k, 1]  # each entry's own solution: along its n_ij
         w_mean = p_mean * 0.5 * (x[i, 0] + x[j, 0])
         w_diss = (star[k, 0] - p_mean) * 0.5 * (radius[i] + radius[j])
         kind = _kind(x, j, n)

@@ -16,7 +16,7 @@ from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatori
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
 from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
-                                 pair_riemann, sph_gradients)
+                                 sph_gradients)
 from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
@@ -29,12 +29,14 @@ _HALF_KINDS = ("scalar", "scalar", "vector")  # of the half-step rho, P, v
 class GodunovStepper(Stepper):
     """Advances Particles in place by one operator-split GSPH step."""
 
+    record_stars = False  # True: every entry's Riemann solution is kept in self.star (diagnostics)
+
     def _allocate(self, n: int, d: int) -> None:
         s = self.scheme
         self.kernel_switch = self.strength and s.deviatoric_kernel != s.kernel
         self.summed = summed_materials(self.materials.eos, s.density)  # per material: density (D1)
         self.summation = bool(self.summed.any())
-        self.star = np.zeros((0, 3 if self.rz else 2))  # P*, u* (rz: and P mean) per entry
+        self.star = np.zeros((0, 3))  # P*, u*, P mean per entry, kept only if a tool sizes it (record_stars)
         if self.rz and self.strength:  # the r-weighted stress and density of the deviatoric sums
             self._work("tau_w", (3, 3))
             self._work("rho_w")
@@ -131,11 +133,10 @@ class GodunovStepper(Stepper):
         return grads, half, self.times.add("gradients", t0)
 
     def _hydrodynamic_stage(self, st: State, pairs: Pairs, dt: float, grads: Gradients, half: HalfStep) -> None:
-        """The pairs' Riemann problems, then the rates of eq (20)."""
-        if self.star.shape[0] < pairs.nbr.shape[0]:
-            self.star = np.empty((pairs.nbr.shape[0], self.star.shape[1]))
-        pair_riemann(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star)
-        godunov_rates(self.p.n, st, pairs, self.star, self.rz, self.rates)
+        """The pairs' Riemann problems and the rates of eq (20), in one walk."""
+        if self.record_stars and self.star.shape[0] < pairs.nbr.shape[0]:
+            self.star = np.empty((pairs.nbr.shape[0], 3))
+        godunov_rates(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.rates, self.star)
 
     def _weighted(self, st: State, tau: np.ndarray, rows: int):
         """The stress and density of the deviatoric force and work sums: in rz r tau and rho r

@@ -1,10 +1,9 @@
 """The GSPH hydrodynamic stage: SPH gradients (eq 21) and the Godunov rates (eq 20).
 
 Every loop runs per particle over its full neighbour list, in parallel, and reads
-the pair geometry (dW/dr, r, n_ij) the neighbour search stored for each entry. A
-pair's Riemann problem is solved once, by its lower index (which holds the right
-state; the normal points from the higher index to the lower), and both of its
-entries read that solution: the pair forces are exactly antisymmetric and momentum
+the pair geometry (dW/dr, r, n_ij) the neighbour search stored for each entry. Each
+entry solves its pair's Riemann problem from its own side; the two ends' solutions are
+mirror images bit for bit, so the pair forces are exactly antisymmetric and momentum
 is conserved to round-off.
 """
 
@@ -13,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, mirror_entry
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R
 from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressure, hancock_left_state,
                                              hancock_right_state, muscl_left_state, muscl_right_state,
@@ -266,24 +265,41 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
 
 
 @njit(cache=True, parallel=True)
-def pair_riemann(n, st, mt, pr, sc, dt, gr, hs, star):
-    """P* and u* of every pair's Riemann problem, solved once, by the lower index i < j, and
-    stored at the pair's entry in both lists (star[k] = [P*, u*], and in rz the acoustic mean
-    pressure of the states as star[k, 2]). Race-free: an entry of j's
-    list is written only by the pair's lower end, once. The lists are walked stencil cell by
-    stencil cell (block), which tells mirror_entry where in j's list to look. sc: the
-    SchemeConfig (order, riemann, half_step, axisymmetric)."""
+def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
+    """The GSPH Euler equations with Riemann fluxes, eq (20), one walk over each list:
+
+    drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
+    dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
+    de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
+    with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
+
+    Each entry solves its pair's Riemann problem itself (_pair_star: right state i, left j,
+    along n_ij). The other end solves the mirrored problem (sides swapped, n negated), which
+    gives bitwise the same P* and -u* (physics.two_shock, the reconstructions): the pair
+    forces stay exactly antisymmetric, with no table of solutions to share and no search for
+    the other end. The solutions of i's entries go to a scratch row first and are summed
+    after, so that independent solves overlap (46 against 59 ms a step on one thread, 77k
+    bar at h = 2 dx). With star of as many rows as entries, the solutions are also kept there
+    (star[k] = [P*, u*, and in rz the mean pressure]; diagnostics), else star has 0 rows.
+
+    rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
+    rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
+    +P / (rho r) along r and its work -(P / rho) v_r / r. sc: the SchemeConfig (order,
+    riemann, half_step, axisymmetric)."""
     # The groups are unpacked here, one field per statement, and the loop hands plain arrays
-    # on (core.state: a group read inside a parallel loop cost this kernel 2.6x).
+    # on (core.state: a group read inside a parallel loop cost the pair loop 2.6x).
     v = st.v
     rho = st.rho
     p = st.p
     c = st.c
     mat = st.mat
+    vol = st.vol
+    x = st.x
+    radius = st.radius
     mat_eos = mt.eos
     mat_par = mt.par
     first = pr.first
-    block = pr.block
+    count = pr.count
     nbr = pr.nbr
     geo = pr.geo
     grad_rho = gr.rho
@@ -296,95 +312,71 @@ def pair_riemann(n, st, mt, pr, sc, dt, gr, hs, star):
     solver = sc.riemann
     half_step = sc.half_step
     rz = sc.axisymmetric
-    for i in prange(n):
-        for o in range(block.shape[1] - 1):
-            for k in range(first[i] + block[i, o], first[i] + block[i, o + 1]):
-                j = nbr[k]
-                if j < i:
-                    continue
-                p_star, u_star, p_mean = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt,
-                                                    solver, grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h,
-                                                    rz)
-                star[k, 0] = p_star
-                star[k, 1] = u_star
-                if rz:
-                    star[k, 2] = p_mean
-                if j < n:  # a ghost has no list
-                    km = mirror_entry(j, i, o, first, block, nbr)
-                    star[km, 0] = p_star
-                    star[km, 1] = u_star
-                    if rz:
-                        star[km, 2] = p_mean
-
-
-@njit(cache=True, parallel=True)
-def godunov_rates(n, st, pr, star, rz, rates):
-    """The GSPH Euler equations with Riemann fluxes, eq (20).
-
-    drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
-    dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
-    de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
-    with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr; P* and u*
-    from pair_riemann, posed along n_ab of the lower index a: v*_ij = u* if i < j, else -u*.
-
-    rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
-    rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
-    +P / (rho r) along r and its work -(P / rho) v_r / r."""
-    v = st.v
-    rho = st.rho
-    p = st.p
-    vol = st.vol
-    x = st.x
-    radius = st.radius
-    first = pr.first
-    count = pr.count
-    nbr = pr.nbr
-    geo = pr.geo
     drho_dt = rates.drho_dt
     acc = rates.acc
     de_dt = rates.de_dt
+    record = star.shape[0] > 0
     d = v.shape[1]
-    for i in prange(n):
-        sum_rho = 0.0
-        sum_e = 0.0
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        for k in range(first[i], first[i] + count[i]):
-            j = nbr[k]
-            n0 = geo[k, GEO_N]
-            n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
-            n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
-            p_star = star[k, 0]
-            if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
-                p_mean = star[k, 2]
-                p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
-                          + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
-            v_star = star[k, 1] if i < j else -star[k, 1]
-            v_ir = project(v, i, n0, n1, n2, d)
-            dwdr = geo[k, GEO_DWDR]
-            vol_j = vol[j]
-            sum_rho += vol_j * (v_ir - v_star) * dwdr
-            sum_e += vol_j * p_star * (v_ir - v_star) * dwdr
-            f = -2.0 / rho[i] * vol_j * p_star * dwdr
-            a0 += f * n0
-            a1 += f * n1
-            a2 += f * n2
-        if rz:  # the weighted sums over rho_i r_i, then the hoop terms
-            r_i = radius[i]
-            a_hoop = hoop_pressure_acceleration(p[i], rho[i], r_i)
-            acc[i, 0] = a0 / r_i + a_hoop
-            acc[i, 1] = a1 / r_i
-            drho_dt[i] = 2.0 * rho[i] * sum_rho + hoop_density_rate(rho[i], v[i, 0], r_i)
-            de_dt[i] = 2.0 / rho[i] * sum_e / r_i - a_hoop * v[i, 0]
-            continue
-        acc[i, 0] = a0
-        if d > 1:
-            acc[i, 1] = a1
-        if d > 2:
-            acc[i, 2] = a2
-        drho_dt[i] = 2.0 * rho[i] * sum_rho
-        de_dt[i] = 2.0 / rho[i] * sum_e
+    for blk in prange((n + BLOCK - 1) // BLOCK):
+        lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
+        longest = 0
+        for i in range(lo, hi):
+            longest = max(longest, count[i])
+        solved = np.empty((longest, 3))  # P*, u*, P mean of the entries of one list
+        for i in range(lo, hi):
+            k0 = first[i]
+            for t in range(count[i]):
+                p_star, u_star, p_mean = _pair_star(i, nbr[k0 + t], k0 + t, v, rho, p, c, mat, mat_eos, mat_par,
+                                                    geo, order, dt, solver, grad_rho, grad_p, grad_v, half_step,
+                                                    rho_h, p_h, v_h, rz)
+                solved[t, 0] = p_star
+                solved[t, 1] = u_star
+                solved[t, 2] = p_mean
+            if record:
+                for t in range(count[i]):
+                    for col in range(star.shape[1]):
+                        star[k0 + t, col] = solved[t, col]
+            sum_rho = 0.0
+            sum_e = 0.0
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            for t in range(count[i]):
+                k = k0 + t
+                j = nbr[k]
+                n0 = geo[k, GEO_N]
+                n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
+                n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
+                p_star = solved[t, 0]
+                if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
+                    p_mean = solved[t, 2]
+                    p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
+                              + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
+                v_star = solved[t, 1]
+                v_ir = project(v, i, n0, n1, n2, d)
+                dwdr = geo[k, GEO_DWDR]
+                vol_j = vol[j]
+                sum_rho += vol_j * (v_ir - v_star) * dwdr
+                sum_e += vol_j * p_star * (v_ir - v_star) * dwdr
+                f = -2.0 / rho[i] * vol_j * p_star * dwdr
+                a0 += f * n0
+                a1 += f * n1
+                a2 += f * n2
+            if rz:  # the weighted sums over rho_i r_i, then the hoop terms
+                r_i = radius[i]
+                a_hoop = hoop_pressure_acceleration(p[i], rho[i], r_i)
+                acc[i, 0] = a0 / r_i + a_hoop
+                acc[i, 1] = a1 / r_i
+                drho_dt[i] = 2.0 * rho[i] * sum_rho + hoop_density_rate(rho[i], v[i, 0], r_i)
+                de_dt[i] = 2.0 / rho[i] * sum_e / r_i - a_hoop * v[i, 0]
+                continue
+            acc[i, 0] = a0
+            if d > 1:
+                acc[i, 1] = a1
+            if d > 2:
+                acc[i, 2] = a2
+            drho_dt[i] = 2.0 * rho[i] * sum_rho
+            de_dt[i] = 2.0 / rho[i] * sum_e
 
 
 # A MUSCL state may differ from its particle's value by at most this factor (density, and

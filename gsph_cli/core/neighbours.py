@@ -15,8 +15,8 @@ GEO_DWDR, GEO_R, GEO_N + a). Coincident pairs (r_ij = 0) carry no force and are
 left out.
 
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
-and ``geo``, those of its stencil cell o from first[i] + block[i, o] to first[i] +
-block[i, o + 1]. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
+and ``geo``. The lists are symmetric (j lists i whenever i lists j), which the pair
+loops rely on: each end of a pair computes its share. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
 in the same pass that counts; the few particles with more neighbours than that
 get their lists again, appended after the slots. The fill reads the candidates'
 positions and h from a copy in cell order (``xh``), in sequence whatever the order of
@@ -239,23 +239,22 @@ class Cells(NamedTuple):
 
 
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block, base, limit):
-    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on, and
-    where each stencil cell's entries start (block[i, o], from the list's start); returns how
-    many neighbours i has."""
+def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, base, limit):
+    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on; returns
+    how many neighbours i has."""
     d = x.shape[1]
     if d == 2:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 2)
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 2)
     elif d == 3:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 3)
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 3)
     else:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, 1)
+        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 1)
     _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
     return count
 
 
 @njit(cache=True, inline="always")
-def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, block, base, limit, d):
+def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, d):
     """The candidate tests of _list_neighbours in d dimensions, a literal at each call (the
     search 8% faster in 2D, 3% in 3D, than with d read from the array: 77k bar at h = 2 dx and
     41k copper bar, 1 thread)."""
@@ -267,7 +266,6 @@ def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, bl
     c = cell_of[i]
     count = 0
     for o in range(n_stencil):
-        block[i, o] = count
         cn = stencil[c, o]
         if cn < 0:
             continue
@@ -287,7 +285,6 @@ def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, bl
             if count < limit:
                 nbr[base + count] = order[k]
             count += (r2 < reach * reach) & (r2 > 0.0)
-    block[i, n_stencil] = count
     return count
 
 
@@ -297,7 +294,6 @@ def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
     entries, and its full count."""
     first = lists.first  # (the groups unpacked before the loop, one field a statement: core.state)
     count = lists.count
-    block = lists.block
     nbr = lists.nbr
     geo = lists.geo
     cell_of = cells.cell_of
@@ -307,7 +303,7 @@ def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
     stencil = cells.stencil
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block,
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo,
                                     i * cap, cap)
 
 
@@ -335,7 +331,6 @@ def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     is its exact count: no write strays into the next list)."""
     first = lists.first
     count = lists.count
-    block = lists.block
     nbr = lists.nbr
     geo = lists.geo
     cell_of = cells.cell_of
@@ -345,7 +340,7 @@ def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     stencil = cells.stencil
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, block, first[i],
+        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, first[i],
                          count[i])
 
 
@@ -364,26 +359,13 @@ def pair_geometry(n, x, h, kernel, pr):
             entry_geometry(k, i, nbr[k], x, h, kernel, d, geo)
 
 
-@njit(cache=True, inline="always")
-def mirror_entry(j, i, o, first, block, nbr):
-    """The entry of i in j's list, for i's entry of j in stencil cell o: the pair's other end.
-    The lists are symmetric (j lists i whenever i lists j) and i is in j's stencil cell at
-    the opposite offset, n_stencil - 1 - o; its few entries are searched."""
-    o_back = block.shape[1] - 2 - o
-    for k in range(first[j] + block[j, o_back], first[j] + block[j, o_back + 1]):
-        if nbr[k] == i:
-            return k
-    return -1
-
-
 class Pairs(NamedTuple):
     """The neighbour lists of the real particles, the kernels' one argument for them: i's
     entries are first[i] .. first[i] + count[i] - 1 of nbr (the neighbour's row) and geo (the
-    pair geometry, GEO_*), grouped by stencil cell at the offsets block[i]."""
+    pair geometry, GEO_*), in stencil-cell order."""
 
     first: np.ndarray
     count: np.ndarray
-    block: np.ndarray
     nbr: np.ndarray
     geo: np.ndarray
 
@@ -413,13 +395,12 @@ class NeighbourSearch:
         self.first = np.empty(0, dtype=np.int64)
         self.count = np.empty(0, dtype=np.int64)
         self.overflow = np.empty(0, dtype=np.int64)
-        self.block = np.empty((0, 3**dimension + 1), dtype=np.int32)
         self.nbr = np.empty(0, dtype=np.int32)
         self.geo = np.empty((0, 2 + dimension))
         self.pairs = 0  # neighbour entries of the last build
 
     def _lists(self) -> Pairs:
-        return Pairs(self.first, self.count, self.block, self.nbr, self.geo)
+        return Pairs(self.first, self.count, self.nbr, self.geo)
 
     def build(self, x: np.ndarray, h: np.ndarray, n_query: int) -> Pairs:
         """The Pairs of the first n_query rows of x (the real particles); every
@@ -450,7 +431,6 @@ class NeighbourSearch:
         cap = self.cap
         self.first = _grown(self.first, n_query)
         self.count = _grown(self.count, n_query)
-        self.block = _grown(self.block, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
         args = (x, h, self.kappa, self.kernel, Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil))
@@ -470,7 +450,7 @@ class NeighbourSearch:
         # Next slot size: a little above the mean, so that few lists overflow and few slots
         # stand half empty.
         self.cap = int(math.ceil(1.1 * total / max(n_query, 1))) + 1
-        return Pairs(self.first[:n_query], self.count[:n_query], self.block[:n_query], self.nbr, self.geo)
+        return Pairs(self.first[:n_query], self.count[:n_query], self.nbr, self.geo)
 
 
 def build_neighbour_lists(x, h, kappa, n_query=None, kernel=0):
@@ -479,7 +459,7 @@ def build_neighbour_lists(x, h, kappa, n_query=None, kernel=0):
     the stepper keeps a NeighbourSearch."""
     n_query = x.shape[0] if n_query is None else n_query
     search = NeighbourSearch(x.shape[1], kappa, kernel)
-    first, count, _, nbr, _ = search.build(np.ascontiguousarray(x), np.ascontiguousarray(h), n_query)
+    first, count, nbr, _ = search.build(np.ascontiguousarray(x), np.ascontiguousarray(h), n_query)
     start = np.zeros(n_query + 1, dtype=np.int64)
     start[1:] = np.cumsum(count)
     index = np.concatenate([nbr[first[i]:first[i] + count[i]] for i in range(n_query)]) if n_query else \

@@ -11,7 +11,7 @@ them before its prange loop, one field per statement (``rho = st.rho``), and the
 plain arrays to what it calls. Inside a prange loop a store through a group's field
 (``st.p[i] = ...``, also in a function inlined there) is lost, and so is one through a local
 bound by unpacking four or more fields at once (``v, e, rho, h = st.v, st.e, st.rho, st.h``);
-and a group read inside the loop is slow (pair_riemann 2.6x). tools/bitwise_check.py and
+and a group read inside the loop is slow (the Riemann pair loop 2.6x). tools/bitwise_check.py and
 tests/test_fields.py catch a lost store.
 """
 
