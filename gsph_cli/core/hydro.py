@@ -46,36 +46,47 @@ class HalfStep(NamedTuple):
 
 
 @njit(cache=True, inline="always")
+def velocity_gradient_terms(l, dv0, dv1, dv2, g0, g1, g2, d):
+    """One entry's share of eq (21) for v: l[3a + b] += dv_a g_b, g = V_j grad_i W_ij, over
+    the run's d dimensions; l a 9-tuple of scalars, which stays in registers in a loop."""
+    l00, l01, l02, l10, l11, l12, l20, l21, l22 = l
+    l00 += dv0 * g0
+    if d > 1:
+        l01 += dv0 * g1
+        l10 += dv1 * g0
+        l11 += dv1 * g1
+    if d > 2:
+        l02 += dv0 * g2
+        l12 += dv1 * g2
+        l20 += dv2 * g0
+        l21 += dv2 * g1
+        l22 += dv2 * g2
+    return l00, l01, l02, l10, l11, l12, l20, l21, l22
+
+
+@njit(cache=True, inline="always")
+def store_velocity_gradient(l, L):
+    """The 9-tuple of velocity_gradient_terms into the 3x3 L."""
+    L[0, 0], L[0, 1], L[0, 2], L[1, 0], L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2] = l
+
+
+@njit(cache=True, inline="always")
 def velocity_gradient(i, v, vol, first, count, nbr, geo, L):
     """L[a, b] = sum_j V_j (v_j - v_i)_a (grad_i W_ij)_b, eq (21) for v; 3x3, zero outside the
-    run's dimensions. Scalar accumulators: the 3x3 never leaves registers in the loop. The one
-    velocity gradient of every scheme and stage (the GSPH slopes, the stress rate, AVSPH)."""
+    run's dimensions. The one velocity gradient of every scheme and stage (the GSPH slopes, the
+    stress rate, AVSPH; the deviatoric corrector sums the same terms beside its work)."""
     d = v.shape[1]
-    l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
+    l = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for k in range(first[i], first[i] + count[i]):
         j = nbr[k]
         w = vol[j] * geo[k, GEO_DWDR]
         g0 = geo[k, GEO_N] * w
-        dv0 = v[j, 0] - v[i, 0]
-        l00 += dv0 * g0
-        g1 = dv1 = 0.0
-        if d > 1:
-            g1 = geo[k, GEO_N + 1] * w
-            dv1 = v[j, 1] - v[i, 1]
-            l01 += dv0 * g1
-            l10 += dv1 * g0
-            l11 += dv1 * g1
-        if d > 2:
-            g2 = geo[k, GEO_N + 2] * w
-            dv2 = v[j, 2] - v[i, 2]
-            l02 += dv0 * g2
-            l12 += dv1 * g2
-            l20 += dv2 * g0
-            l21 += dv2 * g1
-            l22 += dv2 * g2
-    L[0, 0], L[0, 1], L[0, 2] = l00, l01, l02
-    L[1, 0], L[1, 1], L[1, 2] = l10, l11, l12
-    L[2, 0], L[2, 1], L[2, 2] = l20, l21, l22
+        g1 = geo[k, GEO_N + 1] * w if d > 1 else 0.0
+        g2 = geo[k, GEO_N + 2] * w if d > 2 else 0.0
+        dv1 = v[j, 1] - v[i, 1] if d > 1 else 0.0
+        dv2 = v[j, 2] - v[i, 2] if d > 2 else 0.0
+        l = velocity_gradient_terms(l, v[j, 0] - v[i, 0], dv1, dv2, g0, g1, g2, d)
+    store_velocity_gradient(l, L)
 
 
 @njit(cache=True, parallel=True)
