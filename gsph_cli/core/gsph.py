@@ -15,8 +15,8 @@ from gsph_cli.core.density import summation_density, summed_materials, volume_sm
 from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
-from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
-                                 sph_gradients)
+from gsph_cli.core.hydro import (RIEMANN_EXACT, Gradients, HalfStep, correct_gradients, godunov_rates,
+                                 half_step_states, sph_gradients)
 from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
@@ -36,7 +36,7 @@ class GodunovStepper(Stepper):
         self.kernel_switch = self.strength and s.deviatoric_kernel != s.kernel
         self.summed = summed_materials(self.materials.eos, s.density)  # per material: density (D1)
         self.summation = bool(self.summed.any())
-        self.star = np.zeros((0, 3))  # P*, u*, P mean per entry, kept only if a tool sizes it (record_stars)
+        self.star = np.zeros((0, 3))  # P*, u*, P mean per entry: the exact solver's, or recorded (record_stars)
         if self.rz and self.strength:  # the r-weighted stress and density of the deviatoric sums
             self._work("tau_w", (3, 3))
             self._work("rho_w")
@@ -134,7 +134,7 @@ class GodunovStepper(Stepper):
 
     def _hydrodynamic_stage(self, st: State, pairs: Pairs, dt: float, grads: Gradients, half: HalfStep) -> None:
         """The pairs' Riemann problems and the rates of eq (20), in one walk."""
-        if self.record_stars and self.star.shape[0] < pairs.nbr.shape[0]:
+        if (self.record_stars or self.scheme.riemann == RIEMANN_EXACT) and self.star.shape[0] < pairs.nbr.shape[0]:
             self.star = np.empty((pairs.nbr.shape[0], 3))
         godunov_rates(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.rates, self.star)
 

@@ -275,6 +275,15 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
     return p_star, u_star, p_mean
 
 
+@njit(cache=True, inline="always")
+def _entry_of(i, j, first, count, nbr):
+    """The entry of i in j's list (the lists are symmetric, so it is there)."""
+    k = first[j]
+    while nbr[k] != i:
+        k += 1
+    return k
+
+
 @njit(cache=True, parallel=True)
 def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     """The GSPH Euler equations with Riemann fluxes, eq (20), one walk over each list:
@@ -284,14 +293,17 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
 
-    Each entry solves its pair's Riemann problem itself (_pair_star: right state i, left j,
-    along n_ij). The other end solves the mirrored problem (sides swapped, n negated), which
-    gives bitwise the same P* and -u* (physics.two_shock, the reconstructions): the pair
-    forces stay exactly antisymmetric, with no table of solutions to share and no search for
-    the other end. The solutions of i's entries go to a scratch row first and are summed
-    after, so that independent solves overlap (46 against 59 ms a step on one thread, 77k
-    bar at h = 2 dx). With star of as many rows as entries, the solutions are also kept there
-    (star[k] = [P*, u*, and in rz the mean pressure]; diagnostics), else star has 0 rows.
+    With the two-shock solver (closed form) each entry solves its pair's Riemann problem
+    itself (_pair_star: right state i, left j, along n_ij). The other end solves the mirrored
+    problem (sides swapped, n negated), which gives bitwise the same P* and -u*
+    (physics.two_shock, the reconstructions): the pair forces stay exactly antisymmetric,
+    with no table of solutions to share and no search for the other end. The solutions of
+    i's entries go to a scratch row first and are summed after, so that independent solves
+    overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx). The exact solver
+    iterates, and solving twice would cost Sod's step 0.3 -> 0.5 ms: a first pass solves each
+    pair once, by its lower index, into star[k] (P*, u*, in rz the mean pressure), and the
+    higher index reads it at the other end, u* negated. star has a row per entry with the
+    exact solver or when a tool records the solutions (record_stars), else 0 rows.
 
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
     rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
@@ -327,7 +339,16 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     acc = rates.acc
     de_dt = rates.de_dt
     record = star.shape[0] > 0
+    once = solver == RIEMANN_EXACT  # an iterative solve: once per pair, by its lower index
     d = v.shape[1]
+    if once:
+        for i in prange(n):
+            for k in range(first[i], first[i] + count[i]):
+                j = nbr[k]
+                if j > i:
+                    star[k, 0], star[k, 1], star[k, 2] = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par,
+                                                                    geo, order, dt, solver, grad_rho, grad_p, grad_v,
+                                                                    half_step, rho_h, p_h, v_h, rz)
     for blk in prange((n + BLOCK - 1) // BLOCK):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
         longest = 0
@@ -337,16 +358,23 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
         for i in range(lo, hi):
             k0 = first[i]
             for t in range(count[i]):
-                p_star, u_star, p_mean = _pair_star(i, nbr[k0 + t], k0 + t, v, rho, p, c, mat, mat_eos, mat_par,
-                                                    geo, order, dt, solver, grad_rho, grad_p, grad_v, half_step,
-                                                    rho_h, p_h, v_h, rz)
-                solved[t, 0] = p_star
-                solved[t, 1] = u_star
-                solved[t, 2] = p_mean
-            if record:
+                j = nbr[k0 + t]
+                if once:
+                    # the lower index solved it: its entry, or the other end's (the mirror image: -u*)
+                    km = k0 + t if j > i else _entry_of(i, j, first, count, nbr)
+                    sign = 1.0 if j > i else -1.0
+                    solved[t, 0] = star[km, 0]
+                    solved[t, 1] = sign * star[km, 1]
+                    solved[t, 2] = star[km, 2]
+                    continue
+                solved[t, 0], solved[t, 1], solved[t, 2] = _pair_star(i, j, k0 + t, v, rho, p, c, mat, mat_eos,
+                                                                      mat_par, geo, order, dt, solver, grad_rho,
+                                                                      grad_p, grad_v, half_step, rho_h, p_h, v_h, rz)
+            if record:  # once: only the entries pass 1 left (nobody reads them)
                 for t in range(count[i]):
-                    for col in range(star.shape[1]):
-                        star[k0 + t, col] = solved[t, col]
+                    if not once or nbr[k0 + t] < i:
+                        for col in range(3):
+                            star[k0 + t, col] = solved[t, col]
             sum_rho = 0.0
             sum_e = 0.0
             a0 = 0.0
