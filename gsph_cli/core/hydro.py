@@ -7,6 +7,7 @@ mirror images bit for bit, so the pair forces are exactly antisymmetric and mome
 is conserved to round-off.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -277,11 +278,11 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
 
 @njit(cache=True, inline="always")
 def _entry_of(i, j, first, count, nbr):
-    """The entry of i in j's list (the lists are symmetric, so it is there)."""
-    k = first[j]
-    while nbr[k] != i:
-        k += 1
-    return k
+    """The entry of i in j's list (the lists are symmetric, so it is there; -1 if not)."""
+    for k in range(first[j], first[j] + count[j]):
+        if nbr[k] == i:
+            return k
+    return -1
 
 
 @njit(cache=True, parallel=True)
@@ -363,9 +364,9 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
                     # the lower index solved it: its entry, or the other end's (the mirror image: -u*)
                     km = k0 + t if j > i else _entry_of(i, j, first, count, nbr)
                     sign = 1.0 if j > i else -1.0
-                    solved[t, 0] = star[km, 0]
-                    solved[t, 1] = sign * star[km, 1]
-                    solved[t, 2] = star[km, 2]
+                    for col in range(3):  # NaN, which the guard reports, if the lists were not symmetric
+                        solved[t, col] = star[km, col] if km >= 0 else math.nan
+                    solved[t, 1] *= sign
                     continue
                 solved[t, 0], solved[t, 1], solved[t, 2] = _pair_star(i, j, k0 + t, v, rho, p, c, mat, mat_eos,
                                                                       mat_par, geo, order, dt, solver, grad_rho,
