@@ -261,7 +261,8 @@ def work_and_velocity_gradient(i, v_half, v_tc, vol, first, count, nbr, geo, tau
     -rho_i de'_i/dt of eq (33) with the work velocity v_half, in the form that balances the force
     pair by pair with the full relative velocity (the printed form projects it on n_ij and loses
     the shear work); and L(v_tc) into L (velocity_gradient, eq 21) for the stress corrector.
-    One walk instead of two: 29 -> 18 ms on the 77k bar at h = 2 dx, one thread."""
+    One walk instead of two: the corrector 0.89x (67.3 -> 59.8 ms, old and new alternated, best of
+    10, 77k bar at h = 2 dx, one thread on a loaded host)."""
     d = v_half.shape[1]
     # Written out per dimension, terms in the order a, then b, tau_i in registers.
     ti00, ti01, ti02 = tau[i, 0, 0], tau[i, 0, 1], tau[i, 0, 2]

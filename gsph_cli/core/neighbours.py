@@ -16,11 +16,12 @@ left out.
 
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
 and ``geo``. The lists are symmetric (j lists i whenever i lists j), which the pair
-loops rely on: each end of a pair computes its share. Each particle owns a fixed slot of ``cap`` entries at i * cap, filled
-in the same pass that counts; the few particles with more neighbours than that
-get their lists again, appended after the slots. The fill reads the candidates'
-positions and h from a copy in cell order (``xh``), in sequence whatever the order of
-the particles. The buffers live in NeighbourSearch and are reused from step to step.
+loops rely on: each end of a pair computes its share. Each particle owns a fixed slot
+of ``cap`` entries at i * cap, filled in the same pass that counts; the few particles
+with more neighbours than that get their lists again, appended after the slots. The
+fill reads the candidates' positions and h from a copy in cell order (``xh``), in
+sequence whatever the order of the particles. The buffers live in NeighbourSearch and
+are reused from step to step.
 """
 
 import math
