@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys
+from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
+                                      slot_size)
 from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4, kernel_dwdr
@@ -78,6 +79,33 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
                                            atol=1e-14)
     start, index = build_neighbour_lists(x, h, 2.0)
     assert start[-1] == near.sum() and len(index) == near.sum()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_pair_across_a_cell_corner_is_found(dim):
+    """The search skips a stencil cell whose box lies beyond i's largest reach, kappa (h_i + max
+    h) / 2. A pair just inside its reach across a cell corner (i near the corner with the smaller
+    h, j with the largest) is still listed at both ends; a reach of kappa h_i alone would skip
+    j's cell (its corner is 0.05 sqrt(d) > 2 h_i away)."""
+    kappa, h_small, h_big = 2.0, 0.03125, 0.0625  # cells of kappa h_big = 0.125: faces exact
+    corner = 0.375
+    reach = kappa * 0.5 * (h_small + h_big)
+    inside = 0.05
+    beyond = reach * (1.0 - 1e-9) / np.sqrt(dim) - inside
+    x = np.array([[0.0] * dim, [corner - inside] * dim, [corner + beyond] * dim])
+    h = np.array([h_big, h_small, h_big])
+    first, count, nbr, _ = NeighbourSearch(dim, kappa, M4).build(x, h, 3)
+    assert list(nbr[first[1]:first[1] + count[1]]) == [2]
+    assert list(nbr[first[2]:first[2] + count[2]]) == [1]
+
+
+def test_slots_hold_all_but_one_percent_of_the_lists():
+    """The slot size is the length all but 1% of the lists fit, with 3% room, plus one: a skewed
+    distribution (a 3D body's thin surface layer) does not make the interior's lists overflow."""
+    count = np.array([40] * 30 + [60] * 69 + [66])
+    assert slot_size(100, count, 0.01, 1.03) == 63  # ceil(1.03 * 60) + 1; one list (66) overflows
+    assert slot_size(100, count, 0.0, 1.0) == 67  # none may overflow: the longest, plus one
+    assert slot_size(0, count, 0.01, 1.03) == 1
 
 
 def _other_ends(first, count, nbr, n):

@@ -17,10 +17,10 @@ left out.
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
 and ``geo``. The lists are symmetric (j lists i whenever i lists j), which the pair
 loops rely on: each end of a pair computes its share. Each particle owns a fixed slot
-of ``cap`` entries at i * cap, filled in the same pass that counts; the few particles
-with more neighbours than that get their lists again, appended after the slots. The
-fill reads the candidates' positions and h from a copy in cell order (``xh``), in
-sequence whatever the order of the particles. The buffers live in NeighbourSearch and
+of ``cap`` entries at i * cap (the length all but 1% of the last build's lists fit),
+filled in the same pass that counts; the few particles with more neighbours than that get
+their lists again, appended after the slots. The fill reads the candidates' positions and
+h from a copy in cell order (``xh``), in sequence whatever the order of the particles. The buffers live in NeighbourSearch and
 are reused from step to step.
 """
 
@@ -57,7 +57,8 @@ def _bounds(x, h, n):
 def cell_keys(x, h, n, kappa, keys):
     """keys[i] = linear key (axis 0 fastest) of the cell of i, for cells of size kappa * max h,
     coordinates shifted by one so that every probed neighbour cell has coordinates >= 0.
-    Returns the cell counts along axes 0 and 1 (1 for an axis the run lacks): key strides."""
+    Returns the cell counts along axes 0 and 1 (1 for an axis the run lacks): key strides; and
+    the grid (lower corner, cell size, max h, the largest extent) for the cell-box test."""
     d = x.shape[1]
     hmax, lo, hi = _bounds(x, h, n)
     cell = kappa * hmax
@@ -68,7 +69,7 @@ def cell_keys(x, h, n, kappa, keys):
         c1 = int(np.floor((x[i, 1] - lo[1]) / cell)) + 1 if d > 1 else 0
         c2 = int(np.floor((x[i, 2] - lo[2]) / cell)) + 1 if d > 2 else 0
         keys[i] = (c2 * n1 + c1) * n0 + c0
-    return n0, n1
+    return n0, n1, lo, cell, hmax, np.max(hi - lo)
 
 
 @njit(cache=True, inline="always")
@@ -230,62 +231,106 @@ def _list_geometry(i, x, h, kernel, nbr, geo, start, stop):
 
 class Cells(NamedTuple):
     """The candidates of a search: each row's cell, each cell's first candidate in sorted
-    order, the sorted candidates' rows and (x, h), and each cell's stencil of neighbour cells."""
+    order, the sorted candidates' rows and (x, h), and each cell's stencil of neighbour cells;
+    the grid's lower corner, cell size and max h, and the slack of the cell-box test."""
 
     cell_of: np.ndarray
     cell_first: np.ndarray
     order: np.ndarray
     xh: np.ndarray
     stencil: np.ndarray
+    lower: np.ndarray
+    size: float
+    h_max: float
+    slack: float
+
+
+# The cell-box test's slack, in units of the grid's extent plus a cell: above the round-off of a
+# particle's offset in its cell and of a candidate's cell (a few ulps of the coordinates), so
+# that a skipped cell never holds a particle the exact test would take.
+_BOX_SLACK = 1e-12
 
 
 @njit(cache=True, inline="always")
-def _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, base, limit):
+def _face_gaps(xa, lower, size):
+    """Squared distances from coordinate xa to the lower and upper faces of its cell along one
+    axis (the cell of cell_keys: the same arithmetic)."""
+    u = (xa - lower) / size
+    below = (u - np.floor(u)) * size
+    above = size - below
+    return below * below, above * above
+
+
+@njit(cache=True, inline="always")
+def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, base, limit):
     """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on; returns
     how many neighbours i has."""
     d = x.shape[1]
     if d == 2:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 2)
+        count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 2)
     elif d == 3:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 3)
+        count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 3)
     else:
-        count = _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, 1)
+        count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 1)
     _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
     return count
 
 
 @njit(cache=True, inline="always")
-def _candidates(i, x, h, kappa, cell_of, cell_first, order, xh, stencil, nbr, base, limit, d):
+def _candidates(i, x, h, kappa, cells, nbr, base, limit, d):
     """The candidate tests of _list_neighbours in d dimensions, a literal at each call (the
     search 8% faster in 2D, 3% in 3D, than with d read from the array: 77k bar at h = 2 dx and
-    41k copper bar, 1 thread)."""
-    n_stencil = stencil.shape[1]
+    41k copper bar, 1 thread).
+
+    A stencil cell whose box lies farther from x_i than i's largest reach, kappa (h_i + max h) / 2,
+    is skipped: it can hold no neighbour, so the lists are those of the full stencil, entry for
+    entry. A particle at a random place in its cell reaches a corner cell about half the time (in
+    3D pi / 6, in 2D pi / 4), an edge cell's about 4 times in 5 (pi / 4)."""
+    cell_of = cells.cell_of
+    cell_first = cells.cell_first
+    order = cells.order
+    xh = cells.xh
+    stencil = cells.stencil
+    lower = cells.lower
+    size = cells.size
     xi0 = x[i, 0]
     xi1 = x[i, 1] if d > 1 else 0.0
     xi2 = x[i, 2] if d > 2 else 0.0
     hi = h[i]
+    reach_max = kappa * 0.5 * (hi + cells.h_max) + cells.slack
+    r2_max = reach_max * reach_max
+    b0, a0 = _face_gaps(xi0, lower[0], size)
+    b1, a1 = _face_gaps(xi1, lower[1], size) if d > 1 else (0.0, 0.0)
+    b2, a2 = _face_gaps(xi2, lower[2], size) if d > 2 else (0.0, 0.0)
     c = cell_of[i]
     count = 0
-    for o in range(n_stencil):
-        cn = stencil[c, o]
-        if cn < 0:
-            continue
-        for k in range(cell_first[cn], cell_first[cn + 1]):
-            # Branch-free: about half the candidates are taken, at random; every candidate
-            # is written at the next free entry and only a taken one advances it. r2 > 0
-            # leaves out i itself and coincident particles.
-            dx = xi0 - xh[k, 0]
-            r2 = dx * dx
-            if d > 1:
-                dx = xi1 - xh[k, 1]
-                r2 += dx * dx
-            if d > 2:
-                dx = xi2 - xh[k, 2]
-                r2 += dx * dx
-            reach = kappa * 0.5 * (hi + xh[k, d])
-            if count < limit:
-                nbr[base + count] = order[k]
-            count += (r2 < reach * reach) & (r2 > 0.0)
+    o = 0  # the stencil's offset (o0, o1, o2), axis 0 fastest (cell_stencils)
+    for o2 in range(3 if d > 2 else 1):
+        q2 = b2 if o2 == 0 and d > 2 else a2 if o2 == 2 else 0.0
+        for o1 in range(3 if d > 1 else 1):
+            q1 = q2 + (b1 if o1 == 0 and d > 1 else a1 if o1 == 2 else 0.0)
+            for o0 in range(3):
+                q = q1 + (b0 if o0 == 0 else a0 if o0 == 2 else 0.0)
+                cn = stencil[c, o]
+                o += 1
+                if cn < 0 or q > r2_max:
+                    continue
+                for k in range(cell_first[cn], cell_first[cn + 1]):
+                    # Branch-free: about half the candidates are taken, at random; every
+                    # candidate is written at the next free entry and only a taken one advances
+                    # it. r2 > 0 leaves out i itself and coincident particles.
+                    dx = xi0 - xh[k, 0]
+                    r2 = dx * dx
+                    if d > 1:
+                        dx = xi1 - xh[k, 1]
+                        r2 += dx * dx
+                    if d > 2:
+                        dx = xi2 - xh[k, 2]
+                        r2 += dx * dx
+                    reach = kappa * 0.5 * (hi + xh[k, d])
+                    if count < limit:
+                        nbr[base + count] = order[k]
+                    count += (r2 < reach * reach) & (r2 > 0.0)
     return count
 
 
@@ -297,15 +342,9 @@ def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
     count = lists.count
     nbr = lists.nbr
     geo = lists.geo
-    cell_of = cells.cell_of
-    cell_first = cells.cell_first
-    order = cells.order
-    xh = cells.xh
-    stencil = cells.stencil
     for i in prange(n_query):
         first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo,
-                                    i * cap, cap)
+        count[i] = _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, i * cap, cap)
 
 
 @njit(cache=True)
@@ -326,6 +365,33 @@ def place_overflow(n_query, cap, count, first, overflow):
     return tail, n_over, total
 
 
+# Slots hold the list length that all but this fraction of the particles need, plus a little
+# room for the lists to grow before the next build. Sized by the mean instead (1.1 x mean + 1),
+# a 3D bar's interior overflowed: its surface has far fewer neighbours than the mean, so 19% of
+# the 17k copper bar's lists were made twice (the overflow pass 18% of the search's time).
+_OVERFLOW_FRACTION = 0.01
+_SLOT_ROOM = 1.03
+
+
+@njit(cache=True)
+def slot_size(n_query, count, fraction, room):
+    """The slot size of the next build: the list length exceeded by at most `fraction` of the
+    particles' lists (the smallest such), times `room`, plus one."""
+    longest = 0
+    for i in range(n_query):
+        longest = max(longest, count[i])
+    histogram = np.zeros(longest + 2, dtype=np.int64)
+    for i in range(n_query):
+        histogram[count[i]] += 1
+    allowed = int(fraction * n_query)
+    length = longest
+    above = 0  # lists longer than `length`
+    while length > 0 and above + histogram[length] <= allowed:
+        above += histogram[length]
+        length -= 1
+    return int(math.ceil(room * length)) + 1
+
+
 @njit(cache=True, parallel=True)
 def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
@@ -334,15 +400,9 @@ def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
     count = lists.count
     nbr = lists.nbr
     geo = lists.geo
-    cell_of = cells.cell_of
-    cell_first = cells.cell_first
-    order = cells.order
-    xh = cells.xh
-    stencil = cells.stencil
     for t in prange(n_over):
         i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cell_of, cell_first, order, xh, stencil, nbr, geo, first[i],
-                         count[i])
+        _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, first[i], count[i])
 
 
 @njit(cache=True, parallel=True)
@@ -413,7 +473,7 @@ class NeighbourSearch:
         self.xh = _grown(self.xh, n_all)
         self.cell_key = _grown(self.cell_key, n_all)
         self.cell_first = _grown(self.cell_first, n_all + 1)
-        n0, n1 = cell_keys(x, h, n_all, self.kappa, self.keys)
+        n0, n1, lower, cell_size, h_max, extent = cell_keys(x, h, n_all, self.kappa, self.keys)
         if self.table_key.shape[0] < n_all // 2:  # cells hold several particles: load < 1/2
             size = 1 << max(4, int(n_all // 2).bit_length())
             self.table_key = np.empty(size, dtype=np.int64)
@@ -434,7 +494,9 @@ class NeighbourSearch:
         self.count = _grown(self.count, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
         self.geo = _grown(self.geo, n_query * cap)
-        args = (x, h, self.kappa, self.kernel, Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil))
+        cells = Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil, lower, cell_size, h_max,
+                      _BOX_SLACK * (extent + cell_size))
+        args = (x, h, self.kappa, self.kernel, cells)
         fill_slots(n_query, *args, cap, self._lists())
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
@@ -448,9 +510,7 @@ class NeighbourSearch:
                 self.nbr, self.geo = nbr, geo
             fill_overflow(n_over, self.overflow, *args, self._lists())
         self.pairs = int(total)
-        # Next slot size: a little above the mean, so that few lists overflow and few slots
-        # stand half empty.
-        self.cap = int(math.ceil(1.1 * total / max(n_query, 1))) + 1
+        self.cap = slot_size(n_query, self.count, _OVERFLOW_FRACTION, _SLOT_ROOM)
         return Pairs(self.first[:n_query], self.count[:n_query], self.nbr, self.geo)
 
 
