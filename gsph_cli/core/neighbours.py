@@ -20,8 +20,8 @@ loops rely on: each end of a pair computes its share. Each particle owns a fixed
 of ``cap`` entries at i * cap (the length all but 1% of the last build's lists fit),
 filled in the same pass that counts; the few particles with more neighbours than that get
 their lists again, appended after the slots. The fill reads the candidates' positions and
-h from a copy in cell order (``xh``), in sequence whatever the order of the particles. The buffers live in NeighbourSearch and
-are reused from step to step.
+h from a copy in cell order (``xh``), in sequence whatever the order of the particles. The
+buffers live in NeighbourSearch and are reused from step to step.
 """
 
 import math
@@ -306,9 +306,9 @@ def _candidates(i, x, h, kappa, cells, nbr, base, limit, d):
     count = 0
     o = 0  # the stencil's offset (o0, o1, o2), axis 0 fastest (cell_stencils)
     for o2 in range(3 if d > 2 else 1):
-        q2 = b2 if o2 == 0 and d > 2 else a2 if o2 == 2 else 0.0
+        q2 = b2 if o2 == 0 else a2 if o2 == 2 else 0.0  # (b, a = 0 along an axis the run lacks)
         for o1 in range(3 if d > 1 else 1):
-            q1 = q2 + (b1 if o1 == 0 and d > 1 else a1 if o1 == 2 else 0.0)
+            q1 = q2 + (b1 if o1 == 0 else a1 if o1 == 2 else 0.0)
             for o0 in range(3):
                 q = q1 + (b0 if o0 == 0 else a0 if o0 == 2 else 0.0)
                 cn = stencil[c, o]
