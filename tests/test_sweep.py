@@ -362,8 +362,10 @@ def test_sigterm_stops_the_sweep_and_a_rerun_goes_on(sweep_file):
     assert proc.returncode == 143, err
     runs = sweep_file.parent / "runs"
     done = len(list(runs.glob("*/point.json")))
-    # the first point finished; the second was cut off (or had just finished); none other started
-    assert 1 <= done <= 2 and len([p for p in runs.iterdir() if p.is_dir()]) == 2
+    folders = len([p for p in runs.iterdir() if p.is_dir()])
+    # the first point finished; the second was cut off, had just finished, or (the signal came
+    # between the two) never started; none other started
+    assert 1 <= done <= 2 and done <= folders <= 2
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     assert rerun.stdout.count("finished earlier") == done
