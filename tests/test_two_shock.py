@@ -278,14 +278,14 @@ def test_gas_pairs_never_pull():
     """In the pair dispatch a gas side floors the two-shock P* at 0; two solids keep tension."""
     import numpy as np
 
-    from gsph_cli.core.hydro import RIEMANN_TWO_SHOCK, _riemann_star
+    from gsph_cli.core.hydro import _two_shock_star
     from gsph_cli.physics.eos import IDEAL_GAS, MIE_GRUNEISEN
 
     gas = np.array([1.4, 0, 0, 0, 0, 0, 0, 0], dtype=float)
     iron = np.array([7850.0, 3630.0, 1.8, 1.81, 0, 0, 0, 0])
     c = np.sqrt(1.4)
-    p_gas, _ = _riemann_star(RIEMANN_TWO_SHOCK, IDEAL_GAS, gas, 1.0, -3.0, 1.0, c, IDEAL_GAS, gas, 1.0, 3.0, 1.0, c)
+    p_gas, _ = _two_shock_star(IDEAL_GAS, gas, 1.0, -3.0, 1.0, c, IDEAL_GAS, gas, 1.0, 3.0, 1.0, c)
     assert p_gas == 0.0
-    p_iron, _ = _riemann_star(RIEMANN_TWO_SHOCK, MIE_GRUNEISEN, iron, 7850.0, -50.0, 0.0, 3630.0,
-                              MIE_GRUNEISEN, iron, 7850.0, 50.0, 0.0, 3630.0)
+    p_iron, _ = _two_shock_star(MIE_GRUNEISEN, iron, 7850.0, -50.0, 0.0, 3630.0,
+                                MIE_GRUNEISEN, iron, 7850.0, 50.0, 0.0, 3630.0)
     assert p_iron < -1e8

@@ -15,8 +15,8 @@ from gsph_cli.core.density import summation_density, summed_materials, volume_sm
 from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
-from gsph_cli.core.hydro import (RIEMANN_EXACT, Gradients, HalfStep, correct_gradients, godunov_rates,
-                                 half_step_states, sph_gradients)
+from gsph_cli.core.hydro import (RIEMANN_EXACT, Gradients, HalfStep, correct_gradients, exact_stars,
+                                 godunov_rates, half_step_states, sph_gradients)
 from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
@@ -136,6 +136,8 @@ class GodunovStepper(Stepper):
         """The pairs' Riemann problems and the rates of eq (20), in one walk."""
         if (self.record_stars or self.scheme.riemann == RIEMANN_EXACT) and self.star.shape[0] < pairs.nbr.shape[0]:
             self.star = np.empty((pairs.nbr.shape[0], 3))
+        if self.scheme.riemann == RIEMANN_EXACT:
+            exact_stars(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star)
         godunov_rates(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.rates, self.star)
 
     def _weighted(self, st: State, tau: np.ndarray, rows: int):

@@ -206,13 +206,12 @@ def half_step_states(n, dt, st, gr, acc_dev, rz, hs):
 
 
 @njit(cache=True, inline="always")
-def _riemann_star(solver, eos_l, par_l, rho_l, u_l, p_l, c_l, eos_r, par_r, rho_r, u_r, p_r, c_r):
-    """(P*, v*) of the pair's Riemann problem along its axis, each side with its own EOS.
+def _two_shock_star(eos_l, par_l, rho_l, u_l, p_l, c_l, eos_r, par_r, rho_r, u_r, p_r, c_r):
+    """(P*, v*) of the pair's Riemann problem along its axis by the two-shock solver, each side
+    with its own EOS.
 
-    The two-shock solver may return P* < 0 for separating states: real tension between
-    solids, but a gas cannot pull, so P* is floored at 0 when either side is a gas."""
-    if solver == RIEMANN_EXACT:  # only kinds that declare "exact", whose row starts with gamma (deck check)
-        return exact_ideal_gas(rho_l, u_l, p_l, par_l[0], rho_r, u_r, p_r, par_r[0])
+    The solver may return P* < 0 for separating states: real tension between solids, but a
+    gas cannot pull, so P* is floored at 0 when either side is a gas."""
     a_l, big_a_l = eos_shock_parameters(eos_l, par_l, rho_l, p_l, c_l)
     a_r, big_a_r = eos_shock_parameters(eos_r, par_r, rho_r, p_r, c_r)
     p_star, u_star = two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r)
@@ -244,12 +243,11 @@ def _projected_velocity_gradient(gv, i, n0, n1, n2, d):
 
 
 @njit(cache=True, inline="always")
-def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, solver, grad_rho, grad_p, grad_v,
-               half_step, rho_h, p_h, v_h, rz):
-    """(P*, u*, P mean) of pair (i, j) at entry k of i's list: right state i, left state j, along
-    n_ij; P mean (physics.axisymmetric.acoustic_mean_pressure) only in rz, else 0.
-    With half_step, the states start from the values predicted to t + dt/2 (rho_h, p_h, v_h);
-    a pair whose states are not admissible takes the particle values at t."""
+def _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt, grad_rho, grad_p, grad_v, half_step, rho_h,
+                 p_h, v_h):
+    """(rho, u, P) of the right state i and the left state j of pair (i, j) along n_ij, entry k
+    of i's list. With half_step, the states start from the values predicted to t + dt/2
+    (rho_h, p_h, v_h); a pair whose states are not admissible takes the particle values at t."""
     d = v.shape[1]
     r = geo[k, GEO_R]
     n0 = geo[k, GEO_N]
@@ -269,11 +267,44 @@ def _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par, geo, order, dt, sol
         if _admissible(rec, rho[i], p[i], eos_is_gas(mat_eos[mat[i]]),
                        rho[j], p[j], eos_is_gas(mat_eos[mat[j]])):
             rho_r, p_r, ur, rho_l, p_l, ul = rec
-    ka, kb = mat[i], mat[j]
-    p_star, u_star = _riemann_star(solver, mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
-                                   mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-    p_mean = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
-    return p_star, u_star, p_mean
+    return rho_r, ur, p_r, rho_l, ul, p_l
+
+
+@njit(cache=True, parallel=True)
+def exact_stars(n, st, mt, pr, sc, dt, gr, hs, star):
+    """The exact solver's (P*, u*, P mean) of each pair into star, solved once, by its lower
+    index, at that end's entry (godunov_rates reads them from both ends). The solver iterates:
+    solving each pair from both ends would cost Sod's step 0.3 -> 0.5 ms. The exact solver
+    is for ideal gases only (deck check: its EOS row starts with gamma)."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    c = st.c
+    mat = st.mat
+    mat_eos = mt.eos
+    mat_par = mt.par
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
+    grad_rho = gr.rho
+    grad_p = gr.p
+    grad_v = gr.v
+    rho_h = hs.rho
+    p_h = hs.p
+    v_h = hs.v
+    order = sc.order
+    half_step = sc.half_step
+    rz = sc.axisymmetric
+    for i in prange(n):
+        for k in range(first[i], first[i] + count[i]):
+            j = nbr[k]
+            if j > i:
+                rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt,
+                                                              grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
+                star[k, 0], star[k, 1] = exact_ideal_gas(rho_l, ul, p_l, mat_par[mat[j], 0],
+                                                         rho_r, ur, p_r, mat_par[mat[i], 0])
+                star[k, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -295,15 +326,15 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
 
     With the two-shock solver (closed form) each entry solves its pair's Riemann problem
-    itself (_pair_star: right state i, left j, along n_ij). The other end solves the mirrored
+    itself (_pair_states, _two_shock_star: right state i, left j, along n_ij). The other end solves the mirrored
     problem (sides swapped, n negated), which gives bitwise the same P* and -u*
     (physics.two_shock, the reconstructions): the pair forces stay exactly antisymmetric,
     with no table of solutions to share and no search for the other end. The solutions of
     i's entries go to a scratch row first and are summed after, so that independent solves
     overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx). The exact solver
-    iterates, and solving twice would cost Sod's step 0.3 -> 0.5 ms: a first pass solves each
-    pair once, by its lower index, into star[k] (P*, u*, in rz the mean pressure), and the
-    higher index reads it at the other end, u* negated. star has a row per entry with the
+    iterates: exact_stars, called before, solves each pair once, by its lower index, into
+    star[k] (P*, u*, in rz the mean pressure), and here the higher index reads it at the other
+    end, u* negated. star has a row per entry with the
     exact solver or when a tool records the solutions (record_stars), else 0 rows.
 
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
@@ -333,23 +364,14 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     p_h = hs.p
     v_h = hs.v
     order = sc.order
-    solver = sc.riemann
     half_step = sc.half_step
     rz = sc.axisymmetric
     drho_dt = rates.drho_dt
     acc = rates.acc
     de_dt = rates.de_dt
     record = star.shape[0] > 0
-    once = solver == RIEMANN_EXACT  # an iterative solve: once per pair, by its lower index
+    once = sc.riemann == RIEMANN_EXACT  # exact_stars solved each pair once, by its lower index
     d = v.shape[1]
-    if once:
-        for i in prange(n):
-            for k in range(first[i], first[i] + count[i]):
-                j = nbr[k]
-                if j > i:
-                    star[k, 0], star[k, 1], star[k, 2] = _pair_star(i, j, k, v, rho, p, c, mat, mat_eos, mat_par,
-                                                                    geo, order, dt, solver, grad_rho, grad_p, grad_v,
-                                                                    half_step, rho_h, p_h, v_h, rz)
     for blk in prange((n + BLOCK - 1) // BLOCK):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
         longest = 0
@@ -368,10 +390,14 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
                         solved[t, col] = star[km, col] if km >= 0 else math.nan
                     solved[t, 1] *= sign
                     continue
-                solved[t, 0], solved[t, 1], solved[t, 2] = _pair_star(i, j, k0 + t, v, rho, p, c, mat, mat_eos,
-                                                                      mat_par, geo, order, dt, solver, grad_rho,
-                                                                      grad_p, grad_v, half_step, rho_h, p_h, v_h, rz)
-            if record:  # once: only the entries pass 1 left (nobody reads them)
+                rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k0 + t, v, rho, p, c, mat, mat_eos, geo, order,
+                                                              dt, grad_rho, grad_p, grad_v, half_step, rho_h, p_h,
+                                                              v_h)
+                ka, kb = mat[i], mat[j]
+                solved[t, 0], solved[t, 1] = _two_shock_star(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                                                             mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+                solved[t, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
+            if record:  # once: only the entries exact_stars left (nobody reads them)
                 for t in range(count[i]):
                     if not once or nbr[k0 + t] < i:
                         for col in range(3):
