@@ -124,11 +124,12 @@ def test_restart_from_a_foreign_snapshot_is_refused(small_deck, tmp_path, monkey
     assert main(["run", "--quiet", "--restart", str(tmp_path / "nope.h5"), str(small_deck)]) == 2
 
 
+# 2630 steps (5 s); the signal comes at step 100, when the first snapshot appears.
 LONG_DECK = """
 [case]
 name = "long"
 dimension = 1
-t_end = 2.0
+t_end = 0.4
 [scheme]
 reconstruction = 1
 [materials.gas]
@@ -146,7 +147,7 @@ max = 1.0
 [output]
 dir = "out"
 every = 0
-every_steps = 200
+every_steps = 100
 formats = ["hdf5", "xdmf"]
 """
 
@@ -169,14 +170,14 @@ def test_interruption_saves_state_and_restart_finishes(signum, code, tmp_path):
     assert "Traceback" not in err and ".h5" in err.split("--restart")[1]  # the HDF5 snapshot, not a .vtu
     out = tmp_path / "out"
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "interrupted" and 0 < summary["time"] < 2.0
+    assert summary["status"] == "interrupted" and 0 < summary["time"] < 0.4
     last = sorted(out.glob("snap_*.h5"))[-1]
     assert read_snapshot(last)["time"] == summary["time"]
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary files left
     restart = subprocess.run(cmd[:-1] + ["--restart", str(last), str(deck)], cwd=tmp_path, capture_output=True,
                              text=True, timeout=300)
     assert restart.returncode == 0, restart.stderr
-    assert json.loads((out / "summary.json").read_text())["time"] == pytest.approx(2.0, rel=1e-12)
+    assert json.loads((out / "summary.json").read_text())["time"] == pytest.approx(0.4, rel=1e-12)
 
 
 def _state(n, h, rho, c, v, mat):
