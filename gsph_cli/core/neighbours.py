@@ -335,16 +335,24 @@ def _candidates(i, x, h, kappa, cells, nbr, base, limit, d):
 
 
 @njit(cache=True, parallel=True)
-def fill_slots(n_query, x, h, kappa, kernel, cells, cap, lists):
-    """First pass: every particle's list (into the Pairs arrays `lists`) in its slot of `cap`
-    entries, and its full count."""
+def fill_lists(n_rows, rows, x, h, kappa, kernel, cells, cap, first_pass, lists):
+    """The neighbour lists, into the Pairs arrays `lists`, in two passes. The first: every
+    particle i < n_rows its list in its slot of `cap` entries, and its full count. The second,
+    for the overflowing particles rows[:n_rows] only: the whole list at first[i], its exact
+    count the limit (no write strays into the next list). One call site of the inlined search
+    serves both passes: it compiles in 16 s, two kernels in 23 s."""
     first = lists.first  # (the groups unpacked before the loop, one field a statement: core.state)
     count = lists.count
     nbr = lists.nbr
     geo = lists.geo
-    for i in prange(n_query):
-        first[i] = i * cap
-        count[i] = _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, i * cap, cap)
+    for t in prange(n_rows):
+        i = np.int64(t) if first_pass else rows[t]  # (np.int64: one integer type on both branches)
+        base = i * cap if first_pass else first[i]
+        limit = cap if first_pass else count[i]
+        listed = _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, base, limit)
+        if first_pass:
+            first[i] = base
+            count[i] = listed
 
 
 @njit(cache=True)
@@ -390,19 +398,6 @@ def slot_size(n_query, count, fraction, room):
         above += histogram[length]
         length -= 1
     return int(math.ceil(room * length)) + 1
-
-
-@njit(cache=True, parallel=True)
-def fill_overflow(n_over, overflow, x, h, kappa, kernel, cells, lists):
-    """Second pass, only for the overflowing particles: the whole list at first[i] (the limit
-    is its exact count: no write strays into the next list)."""
-    first = lists.first
-    count = lists.count
-    nbr = lists.nbr
-    geo = lists.geo
-    for t in prange(n_over):
-        i = overflow[t]
-        _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, first[i], count[i])
 
 
 @njit(cache=True, parallel=True)
@@ -497,7 +492,7 @@ class NeighbourSearch:
         cells = Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil, lower, cell_size, h_max,
                       _BOX_SLACK * (extent + cell_size))
         args = (x, h, self.kappa, self.kernel, cells)
-        fill_slots(n_query, *args, cap, self._lists())
+        fill_lists(n_query, self.overflow, *args, cap, True, self._lists())
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
             if n_over > self.overflow.shape[0]:
@@ -508,7 +503,7 @@ class NeighbourSearch:
                 nbr[:n_query * cap] = self.nbr[:n_query * cap]
                 geo[:n_query * cap] = self.geo[:n_query * cap]
                 self.nbr, self.geo = nbr, geo
-            fill_overflow(n_over, self.overflow, *args, self._lists())
+            fill_lists(n_over, self.overflow, *args, cap, False, self._lists())
         self.pairs = int(total)
         self.cap = slot_size(n_query, self.count, _OVERFLOW_FRACTION, _SLOT_ROOM)
         return Pairs(self.first[:n_query], self.count[:n_query], self.nbr, self.geo)
