@@ -326,16 +326,16 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
 
     With the two-shock solver (closed form) each entry solves its pair's Riemann problem
-    itself (_pair_states, _two_shock_star: right state i, left j, along n_ij). The other end solves the mirrored
-    problem (sides swapped, n negated), which gives bitwise the same P* and -u*
-    (physics.two_shock, the reconstructions): the pair forces stay exactly antisymmetric,
+    itself (_pair_states, _two_shock_star: right state i, left j, along n_ij). The other end
+    solves the mirrored problem (sides swapped, n negated), which gives bitwise the same P* and
+    -u* (physics.two_shock, the reconstructions): the pair forces stay exactly antisymmetric,
     with no table of solutions to share and no search for the other end. The solutions of
     i's entries go to a scratch row first and are summed after, so that independent solves
     overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx). The exact solver
     iterates: exact_stars, called before, solves each pair once, by its lower index, into
     star[k] (P*, u*, in rz the mean pressure), and here the higher index reads it at the other
-    end, u* negated. star has a row per entry with the
-    exact solver or when a tool records the solutions (record_stars), else 0 rows.
+    end, u* negated. star has a row per entry with the exact solver or when a tool records the
+    solutions (record_stars), else 0 rows.
 
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
     rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
