@@ -86,6 +86,7 @@ def build_case(deck: dict) -> Case:
         axisymmetric=deck["case"]["geometry"] == "rz",
         density=DENSITY_CODES[s["density"]],
         smoothing_factor=s["smoothing_factor"],
+        neighbour_skin=s["neighbour_skin"],
     )
     o = deck["output"]
     output = OutputConfig(Path(o["dir"]), o["every"], o["every_steps"], tuple(o["formats"]), o["precision"],

@@ -79,7 +79,7 @@ def test_energy_equation_is_the_first_law_of_the_continuity_at_equal_densities()
     stepper = case.stepper(p)
     stepper.refresh_eos()
     st = stepper.state()
-    stepper._rates(st, stepper.search.build(st.x[:p.n], st.h[:p.n], p.n), p.n)
+    stepper._rates(st, stepper.lists.build(st.x[:p.n], st.h[:p.n], p.n), p.n)
     rhs = p.p / p.rho**2 * stepper.rates.drho_dt
     assert np.ptp(p.p) > 0.5 and np.ptp(p.rho) == 0.0
     np.testing.assert_allclose(stepper.rates.de_dt, rhs, atol=1e-12 * np.max(np.abs(rhs)))

@@ -158,7 +158,7 @@ def test_each_end_solves_the_mirror_image(deck, overrides):
     stepper.refresh_eos()
     for _ in range(8):  # waves running, so that the states differ from pair to pair
         stepper.step(stepper.stable_dt())
-    pairs = stepper.search._lists()
+    pairs = stepper.lists.last
     ends = _other_ends(pairs.first, pairs.count, pairs.nbr, p.n)
     k = np.flatnonzero(ends >= 0)
     km = ends[k]
@@ -208,9 +208,9 @@ def test_reorder_restores_cell_order_of_a_scrambled_state():
 
 def test_buffers_are_kept_and_outside_replacements_taken_over():
     p, stepper = stepped("taylor_bar_gsph.toml", ["bodies.*.spacing=0.5e-3"], 2)
-    nbr, x_buf = stepper.search.nbr, stepper._buf["x"]
+    nbr, x_buf = stepper.lists.last.nbr, stepper._buf["x"]
     stepper.step(stepper.stable_dt())
-    assert stepper.search.nbr is nbr and stepper._buf["x"] is x_buf
+    assert stepper.lists.last.nbr is nbr and stepper._buf["x"] is x_buf
     # A field replaced from outside (a restore, say) is copied in at the next step.
     twin, twin_stepper = stepped("taylor_bar_gsph.toml", ["bodies.*.spacing=0.5e-3"], 3)
     p.v = p.v.copy()

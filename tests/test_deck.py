@@ -54,6 +54,8 @@ def test_overrides(small_deck):
     ("bodies.7.spacing=0.1", "bodies.7: no such entry (the deck has 2)"),
     ("scheme.cfl", "--set expects key.path=value"),
     ("scheme.cfl=2", "scheme.cfl: must be in (0, 1), got 2"),
+    ("scheme.neighbour_skin=-0.1", "scheme.neighbour_skin: must be in [0, 1], got -0.1"),
+    ("scheme.neighbour_skin=1.5", "scheme.neighbour_skin: must be in [0, 1], got 1.5"),
 ])
 def test_bad_overrides(small_deck, override, expected):
     with pytest.raises(DeckError) as info:
@@ -182,6 +184,12 @@ def test_solid_defaults(tmp_path):
     assert deck["scheme"]["deviatoric_kernel"] == "m4"
     assert deck["bodies"][0]["density"] == 7850.0  # the material's reference density
     assert deck["materials"]["iron"]["strength"]["hardening"] == 0.0
+    assert deck["scheme"]["neighbour_skin"] == 0.1  # derived: every material has strength
+    assert load_deck(path, ["scheme.neighbour_skin=0"])["scheme"]["neighbour_skin"] == 0.0
+
+
+def test_gases_search_every_step(small_deck):
+    assert load_deck(small_deck)["scheme"]["neighbour_skin"] == 0.0
 
 
 BAD_SOLIDS = [

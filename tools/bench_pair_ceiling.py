@@ -79,7 +79,7 @@ def measure(deck: Path, spacing: float, steps: int, threads: int, repeat: int, h
     stages = dict(stepper.times.seconds)
 
     n, d = stepper.p.n, stepper.p.dimension
-    b, s = stepper._buf, stepper.search
+    b, s = stepper._buf, stepper.lists.last
     args = (n, b["v"], b["rho"], b["p"], b["c"], b["vol"], b["mat"], s.first[:n], s.count[:n], s.nbr, s.geo)
     acc, de, drho = np.zeros((n, d)), np.zeros(n), np.zeros(n)
     bare_gather = _kernels()

@@ -9,6 +9,10 @@ half step, rz, strength, the kernel switch, AVSPH, walls (corners) and periodic 
 
     python tools/bitwise_check.py save /tmp/before      # at the old commit
     python tools/bitwise_check.py compare /tmp/before   # at the new one: exit 1 on a difference
+    python tools/bitwise_check.py compare /tmp/before --set scheme.neighbour_skin=0   # every case
+
+A difference is printed as the largest one of each array that differs, absolute and relative
+to the array's largest magnitude (round-off shows as ~1e-15 .. 1e-10).
 """
 
 import argparse
@@ -42,12 +46,13 @@ CASES = {
 }
 
 
-def run_case(name: str) -> dict:
+def run_case(name: str, extra: list[str]) -> dict:
     from gsph_cli.case import build_case
     from gsph_cli.deck import load_deck
     from gsph_cli.runner.simulation import Simulation
 
     deck_name, overrides, steps = CASES[name]
+    overrides = [*overrides, *extra]
     deck = DECKS / deck_name
     case = build_case(load_deck(deck, overrides))
     probe = case.stepper(case.initial_particles())
@@ -65,16 +70,25 @@ def run_case(name: str) -> dict:
     return out
 
 
+def _difference(a: np.ndarray, b: np.ndarray) -> str:
+    if a.shape != b.shape:
+        return "shape"
+    gap = float(np.max(np.abs(a.astype(float) - b.astype(float))))
+    scale = float(np.max(np.abs(a.astype(float))))
+    return f"{gap:.3g} ({gap / scale:.2g} rel)" if scale > 0 else f"{gap:.3g}"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("mode", choices=("save", "compare"))
     ap.add_argument("folder", type=Path)
     ap.add_argument("--cases", nargs="+", default=list(CASES))
+    ap.add_argument("--set", dest="extra", action="append", default=[], help="a deck override for every case")
     args = ap.parse_args()
     args.folder.mkdir(parents=True, exist_ok=True)
     failed = 0
     for name in args.cases:
-        state = run_case(name)
+        state = run_case(name, args.extra)
         path = args.folder / f"{name}.npz"
         if args.mode == "save":
             np.savez(path, **state)
@@ -84,8 +98,7 @@ def main() -> int:
         diff = [k for k in ref.files if not np.array_equal(ref[k], state[k], equal_nan=True)]
         if diff:
             failed += 1
-            worst = {k: float(np.max(np.abs(ref[k].astype(float) - state[k].astype(float))))
-                     if ref[k].shape == state[k].shape else "shape" for k in diff}
+            worst = {k: _difference(ref[k], state[k]) for k in diff}
             print(f"{name}: DIFFERS in {worst}", flush=True)
         else:
             print(f"{name}: bitwise equal ({state['_steps'][0]} steps, n = {state['rho'].shape[0]})", flush=True)

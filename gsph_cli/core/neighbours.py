@@ -36,6 +36,7 @@ _EMPTY = -1
 GEO_DWDR = 0
 GEO_R = 1
 GEO_N = 2
+NO_GEOMETRY = -1  # the kernel code of a search that lists the pairs without their geometry
 
 
 @njit(cache=True)
@@ -263,8 +264,8 @@ def _face_gaps(xa, lower, size):
 
 @njit(cache=True, inline="always")
 def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, base, limit):
-    """Writes up to `limit` neighbours of i (and their geometry) from entry `base` on; returns
-    how many neighbours i has."""
+    """Writes up to `limit` neighbours of i (and their geometry, unless kernel is NO_GEOMETRY)
+    from entry `base` on; returns how many neighbours i has."""
     d = x.shape[1]
     if d == 2:
         count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 2)
@@ -272,7 +273,8 @@ def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, base, limit):
         count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 3)
     else:
         count = _candidates(i, x, h, kappa, cells, nbr, base, limit, 1)
-    _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
+    if kernel != NO_GEOMETRY:
+        _list_geometry(i, x, h, kernel, nbr, geo, base, base + min(count, limit))
     return count
 
 
@@ -340,7 +342,8 @@ def fill_lists(n_rows, rows, x, h, kappa, kernel, cells, cap, first_pass, lists)
     particle i < n_rows its list in its slot of `cap` entries, and its full count. The second,
     for the overflowing particles rows[:n_rows] only: the whole list at first[i], its exact
     count the limit (no write strays into the next list). One call site of the inlined search
-    serves both passes: it compiles in 16 s, two kernels in 23 s."""
+    serves both passes: it compiles in 16 s, two kernels in 23 s. With kernel NO_GEOMETRY only
+    the neighbours are listed (the lists of a skin, PairLists)."""
     first = lists.first  # (the groups unpacked before the loop, one field a statement: core.state)
     count = lists.count
     nbr = lists.nbr
@@ -436,8 +439,9 @@ def _grown(a: np.ndarray, rows: int) -> np.ndarray:
 class NeighbourSearch:
     """The neighbour lists and pair geometry of one step; buffers reused across steps."""
 
-    def __init__(self, dimension: int, kappa: float, kernel: int):
-        self.d, self.kappa, self.kernel = dimension, float(kappa), kernel
+    def __init__(self, dimension: int, kappa: float, kernel: int, geometry: bool = True):
+        """geometry False: the lists alone (their geo a placeholder row, never read)."""
+        self.d, self.kappa, self.kernel, self.geometry = dimension, float(kappa), kernel, geometry
         self.cap = 0  # slot size; 0 at first, so the first build sizes everything exactly
         self.keys = np.empty(0, dtype=np.int64)
         self.cell_of = np.empty(0, dtype=np.int64)
@@ -488,10 +492,10 @@ class NeighbourSearch:
         self.first = _grown(self.first, n_query)
         self.count = _grown(self.count, n_query)
         self.nbr = _grown(self.nbr, n_query * cap)
-        self.geo = _grown(self.geo, n_query * cap)
+        self.geo = _grown(self.geo, n_query * cap if self.geometry else 1)
         cells = Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil, lower, cell_size, h_max,
                       _BOX_SLACK * (extent + cell_size))
-        args = (x, h, self.kappa, self.kernel, cells)
+        args = (x, h, self.kappa, self.kernel if self.geometry else NO_GEOMETRY, cells)
         fill_lists(n_query, self.overflow, *args, cap, True, self._lists())
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
@@ -499,14 +503,186 @@ class NeighbourSearch:
                 self.overflow = _grown(self.overflow, n_over)
                 place_overflow(n_query, cap, self.count, self.first, self.overflow)
             if needed > self.nbr.shape[0]:  # keep the slots already filled
-                nbr, geo = _grown(self.nbr, needed), _grown(self.geo, needed)
+                nbr = _grown(self.nbr, needed)
                 nbr[:n_query * cap] = self.nbr[:n_query * cap]
-                geo[:n_query * cap] = self.geo[:n_query * cap]
-                self.nbr, self.geo = nbr, geo
+                self.nbr = nbr
+                if self.geometry:
+                    geo = _grown(self.geo, needed)
+                    geo[:n_query * cap] = self.geo[:n_query * cap]
+                    self.geo = geo
             fill_lists(n_over, self.overflow, *args, cap, False, self._lists())
         self.pairs = int(total)
         self.cap = slot_size(n_query, self.count, _OVERFLOW_FRACTION, _SLOT_ROOM)
         return Pairs(self.first[:n_query], self.count[:n_query], self.nbr, self.geo)
+
+
+# The lists hold while every row's drift stays this much inside its share of the skin: the
+# round-off of the distances the search and the compaction compare (a few ulps) never decides.
+_SKIN_SAFETY = 1.0 - 1e-9
+
+
+@njit(cache=True)
+def lists_hold(x, h, x0, h0, kappa, skin, h0_max, bounded):
+    """Whether lists made at (x0, h0) of the pairs within kappa (1 + skin) h_ij hold every pair
+    within kappa h_ij at (x, h). They do when every row has moved, relative to U (the mid-range
+    of all the rows' displacements: a common drift moves no pair), by at most
+    kappa ((1 + skin) h0 - h) / 2: a pair's distance then shrank by at most its share of the
+    skin. With boundaries (`bounded`) each row has also moved by at most
+    kappa ((1 + skin) max h0 - max h) in all, so no row has come within reach of a wall or a
+    periodic end (the layout's kappa max h) that was out of the layout's reach, kappa (1 + skin)
+    max h0, when it was made. A NaN fails."""
+    rows, d = x.shape
+    lo0 = lo1 = lo2 = math.inf
+    hi0 = hi1 = hi2 = -math.inf
+    h_now = 0.0
+    for i in range(rows):
+        h_now = max(h_now, h[i])
+        u = x[i, 0] - x0[i, 0]
+        lo0, hi0 = min(lo0, u), max(hi0, u)
+        if d > 1:
+            u = x[i, 1] - x0[i, 1]
+            lo1, hi1 = min(lo1, u), max(hi1, u)
+        if d > 2:
+            u = x[i, 2] - x0[i, 2]
+            lo2, hi2 = min(lo2, u), max(hi2, u)
+    u0 = 0.5 * (lo0 + hi0)
+    u1 = 0.5 * (lo1 + hi1) if d > 1 else 0.0
+    u2 = 0.5 * (lo2 + hi2) if d > 2 else 0.0
+    wall = _SKIN_SAFETY * kappa * ((1.0 + skin) * h0_max - h_now)
+    if bounded and not wall >= 0.0:
+        return False
+    for i in range(rows):
+        a0 = x[i, 0] - x0[i, 0]
+        a1 = x[i, 1] - x0[i, 1] if d > 1 else 0.0
+        a2 = x[i, 2] - x0[i, 2] if d > 2 else 0.0
+        own = _SKIN_SAFETY * 0.5 * kappa * ((1.0 + skin) * h0[i] - h[i])
+        drift2 = (a0 - u0) * (a0 - u0) + (a1 - u1) * (a1 - u1) + (a2 - u2) * (a2 - u2)
+        if not (own >= 0.0 and drift2 <= own * own):
+            return False
+        if bounded and not a0 * a0 + a1 * a1 + a2 * a2 <= wall * wall:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, d):
+    """The entries start..stop - 1 of i's skin list within kappa h_ij at (x, h), written in
+    their order from `start` on (the search's test, the same arithmetic); returns how many."""
+    xi0 = x[i, 0]
+    xi1 = x[i, 1] if d > 1 else 0.0
+    xi2 = x[i, 2] if d > 2 else 0.0
+    hi = h[i]
+    c = 0
+    for k in range(start, stop):
+        j = skin_nbr[k]
+        dx = xi0 - x[j, 0]
+        r2 = dx * dx
+        if d > 1:
+            dx = xi1 - x[j, 1]
+            r2 += dx * dx
+        if d > 2:
+            dx = xi2 - x[j, 2]
+            r2 += dx * dx
+        reach = kappa * 0.5 * (hi + h[j])
+        nbr[start + c] = j  # branch-free, as in the search
+        c += (r2 < reach * reach) & (r2 > 0.0)
+    return c
+
+
+@njit(cache=True, parallel=True)
+def compact_lists(n, x, h, kappa, kernel, skin_lists, lists):
+    """The pairs within kappa h_ij at (x, h), from the lists of a skin: i's at the same first[i]
+    (a subset of its skin list fits there), in the skin list's order, with their geometry.
+    Returns the number of entries."""
+    first = skin_lists.first
+    skin_count = skin_lists.count
+    skin_nbr = skin_lists.nbr
+    count = lists.count
+    nbr = lists.nbr
+    geo = lists.geo
+    d = x.shape[1]
+    total = 0
+    for i in prange(n):
+        start = first[i]
+        stop = start + skin_count[i]
+        if d == 2:
+            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 2)
+        elif d == 3:
+            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 3)
+        else:
+            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 1)
+        count[i] = c
+        _list_geometry(i, x, h, kernel, nbr, geo, start, start + c)
+        total += c
+    return total
+
+
+class PairLists:
+    """The pair lists of every step (Verlet lists when the skin is positive).
+
+    skin = 0: a new search every step; its lists and geometry are the step's. skin > 0: the
+    search lists the pairs within kappa (1 + skin) h_ij (no geometry), and each step keeps of
+    them those within kappa h_ij at its positions, with their geometry (compact_lists): the
+    pairs a new search would find, in the order of the last one (the sums differ from a new
+    search's by round-off only). The lists are made again when a row has moved too far for
+    the skin to hold them (lists_hold), and after `renew` (a re-sort, a snapshot)."""
+
+    def __init__(self, dimension: int, kappa: float, kernel: int, skin: float = 0.0):
+        self.kappa, self.kernel, self.skin = float(kappa), kernel, float(skin)
+        self.search = NeighbourSearch(dimension, self.kappa * (1.0 + self.skin), kernel, geometry=skin == 0.0)
+        self.rows = 0  # rows (real and ghost) of the lists kept; 0: none
+        self.x0 = np.empty((0, dimension))
+        self.h0 = np.empty(0)
+        self.h0_max = 0.0
+        self.count = np.empty(0, dtype=np.int64)
+        self.nbr = np.empty(0, dtype=np.int32)
+        self.geo = np.empty((0, 2 + dimension))
+        self.pairs = 0  # neighbour entries of the step
+        self.builds = 0  # searches made
+        self.last: Pairs | None = None  # the step's Pairs
+
+    def reach(self, h_max: float) -> float:
+        """How close to a boundary a row must be to have a ghost: kappa (1 + skin) max h."""
+        return self.search.kappa * h_max
+
+    def renew(self) -> None:
+        """The next step searches anew (the rows were re-sorted, or a restart must find the
+        lists this step's search makes)."""
+        self.rows = 0
+
+    def kept(self, x: np.ndarray, h: np.ndarray, bounded: bool) -> bool:
+        """Whether the lists kept hold at (x, h), the same rows (ghost rows at their sources'
+        new positions); bounded: the rows have ghosts (walls or periodic axes)."""
+        m = x.shape[0]
+        return 0 < m == self.rows and lists_hold(x, h, self.x0[:m], self.h0[:m], self.kappa, self.skin,
+                                                 self.h0_max, bounded)
+
+    def build(self, x: np.ndarray, h: np.ndarray, n_query: int) -> Pairs:
+        """A new search of the first n_query rows of x among all of them: the step's Pairs."""
+        pairs = self.search.build(x, h, n_query)
+        self.builds += 1
+        if self.skin == 0.0:
+            self.pairs, self.last = self.search.pairs, pairs
+            return pairs
+        m = x.shape[0]
+        self.x0, self.h0 = _grown(self.x0, m), _grown(self.h0, m)
+        self.x0[:m] = x
+        self.h0[:m] = h
+        self.h0_max = float(h.max())
+        self.rows = m
+        return self.current(x, h, n_query)
+
+    def current(self, x: np.ndarray, h: np.ndarray, n_query: int) -> Pairs:
+        """The Pairs at (x, h) from the lists kept (kept() must hold)."""
+        s = self.search
+        entries = s.nbr.shape[0]
+        self.count = _grown(self.count, n_query)
+        self.nbr, self.geo = _grown(self.nbr, entries), _grown(self.geo, entries)
+        pairs = Pairs(s.first[:n_query], self.count[:n_query], self.nbr, self.geo)
+        skin = Pairs(s.first[:n_query], s.count[:n_query], s.nbr, s.geo)
+        self.pairs = int(compact_lists(n_query, x, h, self.kappa, self.kernel, skin, pairs))
+        self.last = pairs
+        return pairs
 
 
 def build_neighbour_lists(x, h, kappa, n_query=None, kernel=0):

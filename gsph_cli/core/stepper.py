@@ -37,7 +37,7 @@ from gsph_cli.core.fields import EXTENDED
 from gsph_cli.core.ghosts import Boundaries
 from gsph_cli.core.guard import scan_particles
 from gsph_cli.core.integrate import Rates, cfl_time_step, update_pressure
-from gsph_cli.core.neighbours import NeighbourSearch, Pairs, cell_keys
+from gsph_cli.core.neighbours import PairLists, Pairs, cell_keys
 from gsph_cli.core.state import MaterialTable, Particles, State
 from gsph_cli.core.timestep import CFL, NO_BOUND, Vote, particle_time_steps, smallest, time_step_votes
 from gsph_cli.physics.kernels import support_radius
@@ -63,6 +63,7 @@ class SchemeConfig(NamedTuple):
     axisymmetric: bool = False  # case.geometry = "rz": x = (r, z), masses per radian
     density: int = DENSITY_CONTINUITY  # scheme.density: core.density's codes (summation for the gases)
     smoothing_factor: float = 1.2  # eta of h = eta (m / rho)^(1/d) where the density is summed
+    neighbour_skin: float = 0.0  # scheme.neighbour_skin: lists within kappa (1 + skin) h kept (PairLists)
 
 
 @dataclass
@@ -91,7 +92,7 @@ class Stepper:
         self.strength = materials.any_strength
         self.rz = scheme.axisymmetric
         n, d = particles.n, particles.dimension
-        self.search = NeighbourSearch(d, self.kappa, scheme.kernel)
+        self.lists = PairLists(d, self.kappa, scheme.kernel, scheme.neighbour_skin)
         self.h_max = particles.h0 * scheme.h_max_factor
         self.rates = Rates(np.zeros((n, d)), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, d)))
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
@@ -177,6 +178,13 @@ class Stepper:
         for a in self.rates:
             a[:] = a[perm]
         self.h_max = p.h0 * self.scheme.h_max_factor
+        self.lists.renew()
+
+    def renew_lists(self) -> None:
+        """The next step makes new pair lists and ghost layout, as a stepper made from this state
+        would (the runner calls it at each snapshot, so that a restart from it repeats the run
+        bit for bit)."""
+        self.lists.renew()
 
     # -- pieces of a step ------------------------------------------------------------
 
@@ -193,19 +201,34 @@ class Stepper:
             self.boundaries.refresh(field, kind)
 
     def _neighbours(self, t0: float) -> tuple[int, Pairs, float]:
-        """The step's ghost rows (every extended field), then the pair lists: (rows in use,
-        Pairs, the time)."""
+        """The step's ghost rows (every extended field), then the pair lists: those kept from an
+        earlier step, with its ghost layout, while they hold (PairLists); else a new layout and
+        search. Returns (rows in use, Pairs, the time)."""
         self._adopt()
-        n = m = self.p.n
-        if self.boundaries is not None:
-            _, m = self.boundaries.lay_out(self._buf["x"], n, self.kappa * float(self.p.h.max()), self._reserve)
-            for a, kind in self._ghosted:
-                self.boundaries.refresh(a, kind)
+        n, b, lists, bounded = self.p.n, self._buf, self.lists, self.boundaries is not None
+        m = lists.rows
+        if m:
+            if bounded:  # the kept layout's ghosts, at their sources' new state
+                self.boundaries.refresh(b["x"], "position")
+                self._refresh_ghosts()
+            if lists.kept(b["x"][:m], b["h"][:m], bounded):
+                t0 = self.times.add("ghosts", t0)
+                pairs = lists.current(b["x"][:m], b["h"][:m], n)
+                self.pair_count = lists.pairs
+                return m, pairs, self.times.add("neighbours", t0)
+        m = n
+        if bounded:
+            _, m = self.boundaries.lay_out(b["x"], n, lists.reach(float(self.p.h.max())), self._reserve)
+            self._refresh_ghosts()
             t0 = self.times.add("ghosts", t0)
-        b = self._buf
-        pairs = self.search.build(b["x"][:m], b["h"][:m], n)
-        self.pair_count = self.search.pairs
+        pairs = lists.build(b["x"][:m], b["h"][:m], n)
+        self.pair_count = lists.pairs
         return m, pairs, self.times.add("neighbours", t0)
+
+    def _refresh_ghosts(self) -> None:
+        """Every extended field's ghost rows but the positions (lay_out writes those)."""
+        for a, kind in self._ghosted:
+            self.boundaries.refresh(a, kind)
 
     def _finish(self, dt: float, t0: float) -> None:
         """After the positions moved: back inside the walls and periodic axes."""

@@ -423,8 +423,8 @@ class TotalLagrangianStepper(Stepper):
             R = np.ones(1)
             b["w"][:m] = b["m"][:m] / b["rho"][:m]
             b["s"][:m] = 1.0
-        self.pairs = self.search.build(np.ascontiguousarray(x[:m]), np.ascontiguousarray(b["h"][:m]), n)
-        self.pair_count = self.search.pairs
+        self.pairs = self.lists.build(np.ascontiguousarray(x[:m]), np.ascontiguousarray(b["h"][:m]), n)
+        self.pair_count = self.lists.pairs
         entries = self.pairs.nbr.shape[0]
         W0 = np.zeros(entries)
         reference_kernel_values(n, self.pairs, b["h"][:m], self.scheme.kernel, d, W0)

@@ -14,6 +14,7 @@ from gsph_cli.deck.spec import (
     Value,
     Variant,
     at_least,
+    closed_interval,
     greater,
     open_interval,
 )
@@ -91,6 +92,17 @@ SCHEME = Section(
                                    default=Derived("scheme.kernel", lambda root, path: root["scheme"]["kernel"])),
         "smoothing_factor": Value("float", "Initial smoothing length over particle spacing, h / dx.", default=1.2,
                                   check=greater(0.0)),
+        "neighbour_skin": Value("float", "Verlet skin of the pair lists, a fraction of the support: a search lists "
+                                "the pairs within kappa (1 + skin) h_ij, and each step keeps those within kappa "
+                                "h_ij until a particle has moved too far for the skin (and at each re-sort and "
+                                "snapshot). The same pairs as a search every step, summed in another order "
+                                "(round-off); 0 = a search every step.",
+                                default=Derived("0.1 if every material has strength (a solid's sound speed far "
+                                                "exceeds its flow's: the lists hold for several steps), else 0 (a "
+                                                "gas's CFL step uses up such a skin at once)",
+                                                lambda root, path: 0.1 if all(
+                                                    "strength" in m for m in root["materials"].values()) else 0.0),
+                                check=closed_interval(0.0, 1.0)),
         "cfl": Value("float", "Courant number: dt = cfl * min h / (c + |v|).", default=0.3,
                      check=open_interval(0.0, 1.0)),
         "rate_limit": Value("float", "Time-step bound from the rates: dt <= rate_limit * sqrt(h/|a|) and "

@@ -82,5 +82,9 @@ def open_interval(lo: float, hi: float) -> Callable[[Any], str | None]:
     return lambda v: None if lo < v < hi else f"must be in ({lo:g}, {hi:g})"
 
 
+def closed_interval(lo: float, hi: float) -> Callable[[Any], str | None]:
+    return lambda v: None if lo <= v <= hi else f"must be in [{lo:g}, {hi:g}]"
+
+
 def each_at_least(bound: float) -> Callable[[Any], str | None]:
     return lambda v: None if all(x >= bound for x in v) else f"every component must be >= {bound:g}"

@@ -316,6 +316,7 @@ class Simulation:
             write_text_atomic(self.out_dir / OBSERVABLES_CSV, self.monitor.csv())
         self.series.write(step=self.steps, time=self.t, dt=self.dt, positions=positions, fields=fields,
                           vtu=final or self.series.next_index % o.vtu_every == 0)
+        self.stepper.renew_lists()  # as a restart from this snapshot will
         self.wall["output"] += time.perf_counter() - t0
 
     def _keep_good(self) -> None:
