@@ -195,10 +195,10 @@ def test_reorder_restores_cell_order_of_a_scrambled_state():
     for a in stepper.rates:
         a[:] = a[perm]
     keys = np.empty(p.n, dtype=np.int64)
-    cell_keys(p.x, p.h, p.n, stepper.kappa, keys)
+    cell_keys(p.x, p.h, p.n, stepper.lists.search.kappa, keys)
     assert not np.all(np.diff(keys) >= 0)
     stepper.reorder()
-    cell_keys(p.x, p.h, p.n, stepper.kappa, keys)
+    cell_keys(p.x, p.h, p.n, stepper.lists.search.kappa, keys)
     assert np.all(np.diff(keys) >= 0)
     by_pid = np.argsort(p.pid)
     for name, value in state.items():

@@ -1,12 +1,13 @@
 """Boundaries as ghost particles: periodic images and rigid frictionless walls.
 
-Every step, ghosts are appended after the real particles in layers: first one
-layer per periodic axis (images shifted by the period of particles within reach
-of either end), then one layer per wall, in the deck's order. A wall ghost has
-the same scalars, its normal velocity reversed, tangential velocity kept, and its
-stress deviator reflected (R tau R, R = I - 2 n n); a periodic image is a plain
-copy, shifted. "Within reach" means closer than kappa * max h, the largest pair
-support.
+Ghosts are appended after the real particles in layers: first one layer per periodic axis
+(images shifted by the period of particles within reach of either end), then one layer per
+wall, in the deck's order. A wall ghost has the same scalars, its normal velocity reversed,
+tangential velocity kept, and its stress deviator reflected (R tau R, R = I - 2 n n); a
+periodic image is a plain copy, shifted. "Within reach" means closer than kappa * max h, the
+largest pair support; with a Verlet skin, kappa (1 + skin) max h. The layers are laid out
+with the pair lists: every step, or with a skin whenever the lists are made, and in between
+only the ghosts' state is refreshed from their sources (core.stepper).
 
 The sources of wall w's layer are the real particles, the periodic images, and
 the ghosts of earlier wall layers whose wall is perpendicular to w. Where two or

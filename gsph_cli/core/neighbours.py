@@ -8,8 +8,9 @@ fixed order: the 3^d cells around its own, axis 0 fastest, ascending index withi
 a cell), which lets every physics loop gather per particle in parallel without
 write races and with results independent of the thread count.
 
-One search per step serves every loop of the step. For each list entry it also
-stores the pair geometry the loops would otherwise recompute in every gather:
+One set of lists per step serves every loop of the step: a new search's, or with a Verlet
+skin (PairLists) the pairs in reach kept from the lists of an earlier, wider search. Each
+entry also stores the pair geometry the loops would otherwise recompute in every gather:
 dW/dr(r_ij, h_ij), r_ij and n_ij = (x_i - x_j) / r_ij (rows of ``geo``, columns
 GEO_DWDR, GEO_R, GEO_N + a). Coincident pairs (r_ij = 0) carry no force and are
 left out.
@@ -590,31 +591,44 @@ def _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, d):
 
 
 @njit(cache=True, parallel=True)
-def compact_lists(n, x, h, kappa, kernel, skin_lists, lists):
-    """The pairs within kappa h_ij at (x, h), from the lists of a skin: i's at the same first[i]
-    (a subset of its skin list fits there), in the skin list's order, with their geometry.
-    Returns the number of entries."""
+def kept_entries(n, x, h, kappa, skin_lists, kept, count):
+    """The first pass of a compaction: i's pairs within kappa h_ij at (x, h), in its skin
+    list's order, into `kept` at the skin list's first[i]; their number into count[i]."""
     first = skin_lists.first
     skin_count = skin_lists.count
     skin_nbr = skin_lists.nbr
-    count = lists.count
-    nbr = lists.nbr
-    geo = lists.geo
     d = x.shape[1]
-    total = 0
     for i in prange(n):
         start = first[i]
         stop = start + skin_count[i]
         if d == 2:
-            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 2)
+            count[i] = _kept(i, x, h, kappa, skin_nbr, start, stop, kept, 2)
         elif d == 3:
-            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 3)
+            count[i] = _kept(i, x, h, kappa, skin_nbr, start, stop, kept, 3)
         else:
-            c = _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, 1)
-        count[i] = c
-        _list_geometry(i, x, h, kernel, nbr, geo, start, start + c)
-        total += c
-    return total
+            count[i] = _kept(i, x, h, kappa, skin_nbr, start, stop, kept, 1)
+
+
+@njit(cache=True, parallel=True)
+def dense_lists(n, x, h, kernel, skin_first, kept, lists):
+    """The second pass: the kept entries packed list after list (lists.first from the counts),
+    with their geometry. Packed, the lists span what a search's would; left in the skin's slots
+    they spanned 1.9 times as many entries (the 89k copper bar) and the deviatoric stage's walks
+    took 5% longer."""
+    first = lists.first
+    count = lists.count
+    nbr = lists.nbr
+    geo = lists.geo
+    total = 0
+    for i in range(n):
+        first[i] = total
+        total += count[i]
+    for i in prange(n):
+        src = skin_first[i]
+        dst = first[i]
+        for e in range(count[i]):
+            nbr[dst + e] = kept[src + e]
+        _list_geometry(i, x, h, kernel, nbr, geo, dst, dst + count[i])
 
 
 class PairLists:
@@ -622,10 +636,11 @@ class PairLists:
 
     skin = 0: a new search every step; its lists and geometry are the step's. skin > 0: the
     search lists the pairs within kappa (1 + skin) h_ij (no geometry), and each step keeps of
-    them those within kappa h_ij at its positions, with their geometry (compact_lists): the
-    pairs a new search would find, in the order of the last one (the sums differ from a new
-    search's by round-off only). The lists are made again when a row has moved too far for
-    the skin to hold them (lists_hold), and after `renew` (a re-sort, a snapshot)."""
+    them those within kappa h_ij at its positions, packed, with their geometry (kept_entries,
+    dense_lists): the pairs a new search would find, in the order of the last one (the sums
+    differ from a new search's by round-off only). The lists are made again when a row has
+    moved too far for the skin to hold them (lists_hold), and after `renew` (a re-sort, a
+    snapshot)."""
 
     def __init__(self, dimension: int, kappa: float, kernel: int, skin: float = 0.0):
         self.kappa, self.kernel, self.skin = float(kappa), kernel, float(skin)
@@ -634,6 +649,8 @@ class PairLists:
         self.x0 = np.empty((0, dimension))
         self.h0 = np.empty(0)
         self.h0_max = 0.0
+        self.kept_nbr = np.empty(0, dtype=np.int32)  # the pairs in reach, at their skin slots
+        self.first = np.empty(0, dtype=np.int64)  # and packed: the step's lists
         self.count = np.empty(0, dtype=np.int64)
         self.nbr = np.empty(0, dtype=np.int32)
         self.geo = np.empty((0, 2 + dimension))
@@ -675,12 +692,14 @@ class PairLists:
     def current(self, x: np.ndarray, h: np.ndarray, n_query: int) -> Pairs:
         """The Pairs at (x, h) from the lists kept (kept() must hold)."""
         s = self.search
-        entries = s.nbr.shape[0]
-        self.count = _grown(self.count, n_query)
-        self.nbr, self.geo = _grown(self.nbr, entries), _grown(self.geo, entries)
-        pairs = Pairs(s.first[:n_query], self.count[:n_query], self.nbr, self.geo)
         skin = Pairs(s.first[:n_query], s.count[:n_query], s.nbr, s.geo)
-        self.pairs = int(compact_lists(n_query, x, h, self.kappa, self.kernel, skin, pairs))
+        self.kept_nbr = _grown(self.kept_nbr, s.nbr.shape[0])
+        self.first, self.count = _grown(self.first, n_query), _grown(self.count, n_query)
+        kept_entries(n_query, x, h, self.kappa, skin, self.kept_nbr, self.count)
+        self.pairs = int(self.count[:n_query].sum())
+        self.nbr, self.geo = _grown(self.nbr, self.pairs), _grown(self.geo, self.pairs)
+        pairs = Pairs(self.first[:n_query], self.count[:n_query], self.nbr, self.geo)
+        dense_lists(n_query, x, h, self.kernel, s.first, self.kept_nbr, pairs)
         self.last = pairs
         return pairs
 

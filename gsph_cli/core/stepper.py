@@ -168,7 +168,7 @@ class Stepper:
         (pid follows) and the per-particle rates."""
         p = self.p
         keys = np.empty(p.n, dtype=np.int64)
-        cell_keys(p.x, p.h, p.n, self.kappa, keys)
+        cell_keys(p.x, p.h, p.n, self.lists.search.kappa, keys)  # the cells of the search
         perm = np.argsort(keys, kind="stable")
         if np.array_equal(perm, np.arange(p.n)):
             return
