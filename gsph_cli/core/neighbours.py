@@ -280,6 +280,23 @@ def _list_neighbours(i, x, h, kappa, kernel, cells, nbr, geo, base, limit):
 
 
 @njit(cache=True, inline="always")
+def _in_reach(xi0, xi1, xi2, hi, y, j, hj, kappa, d):
+    """Whether row j of positions y (its h hj) is a neighbour of the particle at (xi0, xi1, xi2)
+    with h hi: 0 < r_ij < kappa h_ij (r > 0 leaves out i itself and coincident particles). The
+    search and the Verlet lists' compaction take the same test, the same arithmetic."""
+    dx = xi0 - y[j, 0]
+    r2 = dx * dx
+    if d > 1:
+        dx = xi1 - y[j, 1]
+        r2 += dx * dx
+    if d > 2:
+        dx = xi2 - y[j, 2]
+        r2 += dx * dx
+    reach = kappa * 0.5 * (hi + hj)
+    return (r2 < reach * reach) & (r2 > 0.0)
+
+
+@njit(cache=True, inline="always")
 def _candidates(i, x, h, kappa, cells, nbr, base, limit, d):
     """The candidate tests of _list_neighbours in d dimensions, a literal at each call (the
     search 8% faster in 2D, 3% in 3D, than with d read from the array: 77k bar at h = 2 dx and
@@ -321,19 +338,10 @@ def _candidates(i, x, h, kappa, cells, nbr, base, limit, d):
                 for k in range(cell_first[cn], cell_first[cn + 1]):
                     # Branch-free: about half the candidates are taken, at random; every
                     # candidate is written at the next free entry and only a taken one advances
-                    # it. r2 > 0 leaves out i itself and coincident particles.
-                    dx = xi0 - xh[k, 0]
-                    r2 = dx * dx
-                    if d > 1:
-                        dx = xi1 - xh[k, 1]
-                        r2 += dx * dx
-                    if d > 2:
-                        dx = xi2 - xh[k, 2]
-                        r2 += dx * dx
-                    reach = kappa * 0.5 * (hi + xh[k, d])
+                    # it.
                     if count < limit:
                         nbr[base + count] = order[k]
-                    count += (r2 < reach * reach) & (r2 > 0.0)
+                    count += _in_reach(xi0, xi1, xi2, hi, xh, k, xh[k, d], kappa, d)
     return count
 
 
@@ -576,17 +584,8 @@ def _kept(i, x, h, kappa, skin_nbr, start, stop, nbr, d):
     c = 0
     for k in range(start, stop):
         j = skin_nbr[k]
-        dx = xi0 - x[j, 0]
-        r2 = dx * dx
-        if d > 1:
-            dx = xi1 - x[j, 1]
-            r2 += dx * dx
-        if d > 2:
-            dx = xi2 - x[j, 2]
-            r2 += dx * dx
-        reach = kappa * 0.5 * (hi + h[j])
         nbr[start + c] = j  # branch-free, as in the search
-        c += (r2 < reach * reach) & (r2 > 0.0)
+        c += _in_reach(xi0, xi1, xi2, hi, x, j, h[j], kappa, d)
     return c
 
 
