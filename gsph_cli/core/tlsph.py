@@ -382,7 +382,8 @@ class TotalLagrangianStepper(Stepper):
                  reorder=True):
         self.alpha = float(hourglass)
         self.q_coef = (float(bulk_viscosity[0]), float(bulk_viscosity[1]))
-        super().__init__(particles, materials, scheme, boundaries, reorder)
+        # The reference lists are made once: no Verlet skin (scheme.neighbour_skin) to keep.
+        super().__init__(particles, materials, scheme._replace(neighbour_skin=0.0), boundaries, reorder)
         self._build_reference()
 
     def _allocate(self, n: int, d: int) -> None:

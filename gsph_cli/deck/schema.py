@@ -96,7 +96,8 @@ SCHEME = Section(
                                 "the pairs within kappa (1 + skin) h_ij, and each step keeps those within kappa "
                                 "h_ij until a particle has moved too far for the skin (and at each re-sort and "
                                 "snapshot). The same pairs as a search every step, summed in another order "
-                                "(round-off); 0 = a search every step.",
+                                "(round-off); 0 = a search every step. TLSPH makes its lists once and "
+                                "ignores it.",
                                 default=Derived("0.1 if every material has strength (a solid's sound speed far "
                                                 "exceeds its flow's: the lists hold for several steps), else 0 (a "
                                                 "gas's CFL step uses up such a skin at once)",
