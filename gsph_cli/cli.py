@@ -206,8 +206,11 @@ def _describe(case, deck: dict) -> list[str]:
     ghosts += [f"periodic axis {per['axis']}" for per in deck["periodic"]]
     if deck["case"]["geometry"] == "rz" and case.method != "tlsph":
         ghosts.append("the axis mirror")
+    skin = case.scheme.neighbour_skin
+    lists = "made once, in the reference state" if case.method == "tlsph" else \
+        f"kept between searches, Verlet skin {skin:g} of the support" if skin > 0 else "a new search every step"
     return [f"geometry {geometry}; {method}", f"stages: {stages}", f"materials: {materials}",
-            f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}"]
+            f"ghost layers: {', '.join(ghosts) or 'none (free surfaces only)'}", f"pair lists: {lists}"]
 
 
 # Below this many particles a run uses one thread unless told otherwise: the threads'

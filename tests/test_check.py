@@ -23,7 +23,7 @@ def test_check_describes_the_model(tmp_path, capsys):
     assert main(["check", "--set", "case.t_end=0.01", str(deck)]) == 0
     out = " ".join(capsys.readouterr().out.split())
     for part in ("geometry 1D cartesian", "stages: hydrodynamic only", "materials: gas (ideal_gas)",
-                 "ghost layers: 2 wall(s)"):
+                 "ghost layers: 2 wall(s)", "pair lists: a new search every step"):
         assert part in out
 
 
@@ -71,6 +71,7 @@ def test_check_names_an_rz_solid_and_its_stages(tmp_path, capsys):
     assert "geometry axisymmetric (r, z)" in out and "time integration hancock" in out
     assert "stages: hydrodynamic + deviatoric (strength)" in out and "the axis mirror" in out
     assert "copper (mie_gruneisen, von_mises)" in out
+    assert "pair lists: kept between searches, Verlet skin 0.1 of the support" in out
 
 
 def test_steps_after_follow_the_preview_dt_in_proportion():
