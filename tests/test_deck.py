@@ -78,6 +78,8 @@ BAD_DECKS = [
     (_replace('density = 1.0', 'density = -1.0'), "bodies.0.density: must be > 0, got -1.0"),
     (_replace('spacing = 0.01', 'spacing = -0.01'), "bodies.0.spacing: must be > 0, got -0.01"),
     (_replace('reconstruction = 2', 'reconstruction = 2\ncfl = 1.5'), "scheme.cfl: must be in (0, 1), got 1.5"),
+    (_replace('reconstruction = 2', 'reconstruction = 2\nneighbour_skin = 2.0'),
+     "scheme.neighbour_skin: must be in [0, 1], got 2.0"),
     (_replace('reconstruction = 2', 'reconstruction = 2\ncfl = 0.0'), "scheme.cfl: must be in (0, 1), got 0.0"),
     (_replace('reconstruction = 2', 'reconstruction = 3'), "scheme.reconstruction: must be one of 1, 2, got 3"),
     (_replace('reconstruction = 2', 'reconstruction = 2.0'),

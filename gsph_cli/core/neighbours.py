@@ -448,9 +448,10 @@ def _grown(a: np.ndarray, rows: int) -> np.ndarray:
 class NeighbourSearch:
     """The neighbour lists and pair geometry of one step; buffers reused across steps."""
 
-    def __init__(self, dimension: int, kappa: float, kernel: int, geometry: bool = True):
-        """geometry False: the lists alone (their geo a placeholder row, never read)."""
-        self.d, self.kappa, self.kernel, self.geometry = dimension, float(kappa), kernel, geometry
+    def __init__(self, dimension: int, kappa: float, kernel: int):
+        """kernel NO_GEOMETRY: the lists alone (their geo a placeholder row, never read)."""
+        self.d, self.kappa, self.kernel = dimension, float(kappa), kernel
+        self.geometry = kernel != NO_GEOMETRY
         self.cap = 0  # slot size; 0 at first, so the first build sizes everything exactly
         self.keys = np.empty(0, dtype=np.int64)
         self.cell_of = np.empty(0, dtype=np.int64)
@@ -504,7 +505,7 @@ class NeighbourSearch:
         self.geo = _grown(self.geo, n_query * cap if self.geometry else 1)
         cells = Cells(self.cell_of, self.cell_first, self.order, self.xh, self.stencil, lower, cell_size, h_max,
                       _BOX_SLACK * (extent + cell_size))
-        args = (x, h, self.kappa, self.kernel if self.geometry else NO_GEOMETRY, cells)
+        args = (x, h, self.kappa, self.kernel, cells)
         fill_lists(n_query, self.overflow, *args, cap, True, self._lists())
         needed, n_over, total = place_overflow(n_query, cap, self.count, self.first, self.overflow)
         if n_over:
@@ -643,7 +644,8 @@ class PairLists:
 
     def __init__(self, dimension: int, kappa: float, kernel: int, skin: float = 0.0):
         self.kappa, self.kernel, self.skin = float(kappa), kernel, float(skin)
-        self.search = NeighbourSearch(dimension, self.kappa * (1.0 + self.skin), kernel, geometry=skin == 0.0)
+        search_kernel = kernel if skin == 0.0 else NO_GEOMETRY  # with a skin: its pairs, their geometry later
+        self.search = NeighbourSearch(dimension, self.kappa * (1.0 + self.skin), search_kernel)
         self.rows = 0  # rows (real and ghost) of the lists kept; 0: none
         self.x0 = np.empty((0, dimension))
         self.h0 = np.empty(0)
