@@ -9,6 +9,7 @@ from gsph_cli.case import build_case
 from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
                                       slot_size)
 from gsph_cli.core.gsph import GodunovStepper
+from gsph_cli.core.hydro import entry_of
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4, kernel_dwdr
 from tests.conftest import DECKS
@@ -148,9 +149,11 @@ def test_every_entry_has_its_mirror(dim):
     ("sod.toml", ["bodies.*.spacing=0.02", "scheme.reconstruction=2"]),  # the exact solver
 ])
 def test_each_end_solves_the_mirror_image(deck, overrides):
-    """Each entry solves its pair's Riemann problem from its own side; the two ends' solutions
-    must be mirror images bit for bit (the same P* and mean pressure, the opposite u*), or the
-    pair forces are not antisymmetric and momentum is not conserved."""
+    """Each entry solves its pair's Riemann problem from its own side (order 1, two-shock) or
+    the lower index solves it for both (the reconstructions, the exact solver: pair_stars and
+    its lookup of the other end); either way the two ends' solutions must be mirror images bit
+    for bit (the same P* and, in rz, mean pressure, the opposite u*), or the pair forces are
+    not antisymmetric and momentum is not conserved."""
     case = build_case(load_deck(DECKS / deck, overrides))
     p = case.initial_particles()
     stepper = GodunovStepper(p, case.materials, case.scheme, case.boundaries())
@@ -166,7 +169,45 @@ def test_each_end_solves_the_mirror_image(deck, overrides):
     assert np.ptp(star[k, 0]) > 0.0 and np.ptp(star[k, 1]) > 0.0  # not a trivial state
     assert np.array_equal(star[km, 0], star[k, 0])
     assert np.array_equal(star[km, 1], -star[k, 1])
-    assert np.array_equal(star[km, 2], star[k, 2])
+    assert np.array_equal(star[km, 2:], star[k, 2:])  # the mean pressure, in rz
+    assert star.shape[1] == (3 if case.scheme.axisymmetric else 2)
+
+
+def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypatch):
+    """entry_of scans j's list for i: the entry where it is (first, middle, last), -1 where it
+    is not. pair_stars counts the pairs their other end does not list (lists that are not
+    symmetric), and the stepper stops on them instead of reading a stale solution."""
+    first = np.array([0, 3, 5], dtype=np.int64)
+    count = np.array([3, 2, 4], dtype=np.int64)
+    nbr = np.array([1, 2, 7, 0, 2, 4, 0, 1, 9], dtype=np.int32)
+    assert entry_of(1, 0, first, count, nbr) == 0
+    assert entry_of(0, 1, first, count, nbr) == 3
+    assert entry_of(2, 1, first, count, nbr) == 4
+    assert entry_of(0, 2, first, count, nbr) == 6
+    assert entry_of(1, 2, first, count, nbr) == 7
+    assert entry_of(3, 2, first, count, nbr) == -1
+
+    import gsph_cli.core.gsph as gsph
+    calls = []
+    solve = gsph.pair_stars
+    monkeypatch.setattr(gsph, "pair_stars", lambda *a: calls.append(a) or solve(*a))
+    p, stepper = stepped("sod.toml", ["bodies.*.spacing=0.02"], 1)  # the exact solver: solved once
+    args = list(calls[-1])
+    pairs = args[3]
+    assert stepper.once and solve(*args) == 0
+    i = p.n // 2  # take i out of the list of a real neighbour j > i: the pair has lost its other end
+    j = max(int(pairs.nbr[k]) for k in range(pairs.first[i], pairs.first[i] + pairs.count[i]) if pairs.nbr[k] < p.n)
+    assert i < j < p.n
+    nbr, count = pairs.nbr.copy(), pairs.count.copy()
+    row = [int(pairs.nbr[k]) for k in range(pairs.first[j], pairs.first[j] + pairs.count[j]) if pairs.nbr[k] != i]
+    nbr[pairs.first[j]:pairs.first[j] + len(row)] = row
+    count[j] -= 1
+    args[3] = pairs._replace(count=count, nbr=nbr)
+    assert solve(*args) == 1
+
+    monkeypatch.setattr(gsph, "pair_stars", lambda *a: 1)
+    with pytest.raises(RuntimeError, match="1 pairs are missing"):
+        stepper.step(stepper.stable_dt())
 
 
 def test_reorder_keeps_every_particle_whole():

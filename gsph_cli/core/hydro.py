@@ -1,13 +1,13 @@
 """The GSPH hydrodynamic stage: SPH gradients (eq 21) and the Godunov rates (eq 20).
 
 Every loop runs per particle over its full neighbour list, in parallel, and reads
-the pair geometry (dW/dr, r, n_ij) the neighbour search stored for each entry. Each
-entry solves its pair's Riemann problem from its own side; the two ends' solutions are
-mirror images bit for bit, so the pair forces are exactly antisymmetric and momentum
-is conserved to round-off.
+the pair geometry (dW/dr, r, n_ij) the neighbour search stored for each entry. A pair's
+Riemann problem is solved by each end from its own side (order 1) or once, by its lower
+index, and read by both (solved_once); either way the two ends use mirror-image solutions,
+bit for bit, so the pair forces are exactly antisymmetric and momentum is conserved to
+round-off.
 """
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -289,12 +289,38 @@ def _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt, grad_rho, 
     return rho_r, ur, p_r, rho_l, ul, p_l
 
 
+@njit(cache=True, inline="always")
+def solved_once(sc):
+    """Whether each pair is solved once, at its lower index's entry (pair_stars), rather than
+    by each end itself (godunov_rates): with the exact solver, which iterates, and with the
+    reconstructions, whose six states cost more than the solver (77k bar at h = 2 dx, order 2,
+    one thread: 215 ms a step from both ends, 147 once, the lookups of the other end aside). The
+    two-shock solver at order 1 Euler is cheaper to solve twice than to store and look up."""
+    return sc.riemann == RIEMANN_EXACT or sc.order == 2 or sc.half_step
+
+
+@njit(cache=True, inline="always")
+def entry_of(i, j, first, count, nbr):
+    """The entry of i in j's list (-1 if it is not there). The scan runs through the whole
+    list, without a branch that ends it early: it vectorises, and the lookups of a step take
+    35 ms against 68 with the exit (77k bar at h = 2 dx, one thread)."""
+    me = np.int32(i)  # the type of nbr: a compare of like with like vectorises
+    row = nbr[first[j]:first[j] + count[j]]
+    at = -1
+    for t in range(row.shape[0]):
+        if row[t] == me:
+            at = t
+    return first[j] + at if at >= 0 else -1
+
+
 @njit(cache=True, parallel=True)
-def exact_stars(n, st, mt, pr, sc, dt, gr, hs, star):
-    """The exact solver's (P*, u*, P mean) of each pair into star, solved once, by its lower
-    index, at that end's entry (godunov_rates reads them from both ends). The solver iterates:
-    solving each pair from both ends would cost Sod's step 0.3 -> 0.5 ms. The exact solver
-    is for ideal gases only (deck check: its EOS row starts with gamma)."""
+def pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
+    """(P*, u*, in rz P mean) of each pair, solved once, by its lower index i, into star at i's
+    entry and, mirrored (u* negated: the other end's axis is -n_ij), at j's entry of i
+    (entry_of); a ghost row j >= n has no list. godunov_rates then reads each entry's own
+    row. The exact solver is for ideal gases only (deck check: its EOS row starts with
+    gamma). Returns the number of pairs whose other end did not list them (0 unless the
+    lists are not symmetric, which the caller reports)."""
     v = st.v
     rho = st.rho
     p = st.p
@@ -315,24 +341,33 @@ def exact_stars(n, st, mt, pr, sc, dt, gr, hs, star):
     order = sc.order
     half_step = sc.half_step
     rz = sc.axisymmetric
+    exact = sc.riemann == RIEMANN_EXACT
+    missing = 0
     for i in prange(n):
         for k in range(first[i], first[i] + count[i]):
             j = nbr[k]
-            if j > i:
-                rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt,
-                                                              grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
-                star[k, 0], star[k, 1] = exact_ideal_gas(rho_l, ul, p_l, mat_par[mat[j], 0],
-                                                         rho_r, ur, p_r, mat_par[mat[i], 0])
-                star[k, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
-
-
-@njit(cache=True, inline="always")
-def _entry_of(i, j, first, count, nbr):
-    """The entry of i in j's list (the lists are symmetric, so it is there; -1 if not)."""
-    for k in range(first[j], first[j] + count[j]):
-        if nbr[k] == i:
-            return k
-    return -1
+            if j < i:
+                continue
+            rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt,
+                                                          grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
+            ka, kb = mat[i], mat[j]
+            if exact:
+                p_star, u_star = exact_ideal_gas(rho_l, ul, p_l, mat_par[kb, 0], rho_r, ur, p_r, mat_par[ka, 0])
+            else:
+                p_star, u_star = _two_shock_star(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                                                 mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+            star[k, 0], star[k, 1] = p_star, u_star
+            if rz:
+                star[k, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r)
+            if j < n:
+                km = entry_of(i, j, first, count, nbr)
+                if km < 0:
+                    missing += 1
+                    continue
+                star[km, 0], star[km, 1] = p_star, -u_star
+                if rz:
+                    star[km, 2] = star[k, 2]
+    return missing
 
 
 @njit(cache=True, parallel=True)
@@ -344,17 +379,18 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
 
-    With the two-shock solver (closed form) each entry solves its pair's Riemann problem
-    itself (_pair_states, _two_shock_star: right state i, left j, along n_ij). The other end
-    solves the mirrored problem (sides swapped, n negated), which gives bitwise the same P* and
-    -u* (physics.two_shock, the reconstructions): the pair forces stay exactly antisymmetric,
-    with no table of solutions to share and no search for the other end. The solutions of
-    i's entries go to a scratch row first and are summed after, so that independent solves
-    overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx). The exact solver
-    iterates: exact_stars, called before, solves each pair once, by its lower index, into
-    star[k] (P*, u*, in rz the mean pressure), and here the higher index reads it at the other
-    end, u* negated. star has a row per entry with the exact solver or when a tool records the
-    solutions (record_stars), else 0 rows.
+    At order 1 Euler with the two-shock solver (closed form) each entry solves its pair's
+    Riemann problem itself (_pair_states, _two_shock_star: right state i, left j, along n_ij).
+    The other end solves the mirrored problem (sides swapped, n negated), which gives bitwise
+    the same P* and -u* (physics.two_shock, the reconstructions): the pair forces stay exactly
+    antisymmetric, with no table of solutions to share and no search for the other end. The
+    solutions of i's entries go to a scratch row first and are summed after, so that
+    independent solves overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx).
+    Otherwise (solved_once) pair_stars, called before, solved each pair once, by its lower
+    index, into star[k] at both ends (P*, u*, in rz the mean pressure; u* negated at the
+    higher index): the same numbers, bit for bit, as each end's own solve. star has a row per
+    entry when solved once or when a tool records the solutions (record_stars), else 0 rows,
+    and the mean pressure's column only in rz.
 
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
     rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
@@ -389,7 +425,7 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     acc = rates.acc
     de_dt = rates.de_dt
     record = star.shape[0] > 0
-    once = sc.riemann == RIEMANN_EXACT  # exact_stars solved each pair once, by its lower index
+    once = solved_once(sc)  # pair_stars solved each pair once, by its lower index
     d = v.shape[1]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
@@ -401,13 +437,9 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
             k0 = first[i]
             for t in range(count[i]):
                 j = nbr[k0 + t]
-                if once:
-                    # the lower index solved it: its entry, or the other end's (the mirror image: -u*)
-                    km = k0 + t if j > i else _entry_of(i, j, first, count, nbr)
-                    sign = 1.0 if j > i else -1.0
-                    for col in range(3):  # NaN, which the guard reports, if the lists were not symmetric
-                        solved[t, col] = star[km, col] if km >= 0 else math.nan
-                    solved[t, 1] *= sign
+                if once:  # pair_stars solved it, for both ends
+                    for col in range(star.shape[1]):
+                        solved[t, col] = star[k0 + t, col]
                     continue
                 rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k0 + t, v, rho, p, c, mat, mat_eos, geo, order,
                                                               dt, grad_rho, grad_p, grad_v, half_step, rho_h, p_h,
@@ -416,11 +448,10 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
                 solved[t, 0], solved[t, 1] = _two_shock_star(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
                                                              mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
                 solved[t, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
-            if record:  # once: only the entries exact_stars left (nobody reads them)
+            if record and not once:
                 for t in range(count[i]):
-                    if not once or nbr[k0 + t] < i:
-                        for col in range(3):
-                            star[k0 + t, col] = solved[t, col]
+                    for col in range(star.shape[1]):
+                        star[k0 + t, col] = solved[t, col]
             sum_rho = 0.0
             sum_e = 0.0
             a0 = 0.0
