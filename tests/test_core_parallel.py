@@ -150,7 +150,7 @@ def test_every_entry_has_its_mirror(dim):
 ])
 def test_each_end_solves_the_mirror_image(deck, overrides):
     """Each entry solves its pair's Riemann problem from its own side (order 1, two-shock) or
-    the lower index solves it for both (the reconstructions, the exact solver: pair_stars and
+    the lower index solves it for both (the reconstructions, the exact solver: *_pair_stars and
     its lookup of the other end); either way the two ends' solutions must be mirror images bit
     for bit (the same P* and, in rz, mean pressure, the opposite u*), or the pair forces are
     not antisymmetric and momentum is not conserved."""
@@ -175,7 +175,7 @@ def test_each_end_solves_the_mirror_image(deck, overrides):
 
 def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypatch):
     """entry_of scans j's list for i: the entry where it is (first, middle, last), -1 where it
-    is not. pair_stars counts the pairs their other end does not list (lists that are not
+    is not. exact_pair_stars (two_shock_pair_stars alike) counts the pairs their other end does not list (lists that are not
     symmetric), and the stepper stops on them instead of reading a stale solution."""
     first = np.array([0, 3, 5], dtype=np.int64)
     count = np.array([3, 2, 4], dtype=np.int64)
@@ -189,8 +189,8 @@ def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypat
 
     import gsph_cli.core.gsph as gsph
     calls = []
-    solve = gsph.pair_stars
-    monkeypatch.setattr(gsph, "pair_stars", lambda *a: calls.append(a) or solve(*a))
+    solve = gsph.exact_pair_stars
+    monkeypatch.setattr(gsph, "exact_pair_stars", lambda *a: calls.append(a) or solve(*a))
     p, stepper = stepped("sod.toml", ["bodies.*.spacing=0.02"], 1)  # the exact solver: solved once
     args = list(calls[-1])
     pairs = args[3]
@@ -205,7 +205,7 @@ def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypat
     args[3] = pairs._replace(count=count, nbr=nbr)
     assert solve(*args) == 1
 
-    monkeypatch.setattr(gsph, "pair_stars", lambda *a: 1)
+    monkeypatch.setattr(gsph, "exact_pair_stars", lambda *a: 1)
     with pytest.raises(RuntimeError, match="1 pairs are missing"):
         stepper.step(stepper.stable_dt())
 

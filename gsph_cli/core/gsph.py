@@ -15,8 +15,9 @@ from gsph_cli.core.density import summation_density, summed_materials, volume_sm
 from gsph_cli.core.deviatoric import (StressWork, deviator_divergence, deviatoric_acceleration,
                                       half_step_stress, hoop_accelerations, r_weighted, return_predictor,
                                       stress_predictor, work_and_stress_corrector)
-from gsph_cli.core.hydro import (Gradients, HalfStep, correct_gradients, godunov_rates, half_step_states,
-                                 pair_stars, solved_once, sph_gradients)
+from gsph_cli.core.hydro import (RIEMANN_EXACT, Gradients, HalfStep, correct_gradients, exact_pair_stars,
+                                 godunov_rates, godunov_rates_from_stars, half_step_states, solved_once,
+                                 sph_gradients, two_shock_pair_stars)
 from gsph_cli.core.integrate import end_of_step_update, hydrodynamic_update, predicted_positions
 from gsph_cli.core.neighbours import Pairs, pair_geometry
 from gsph_cli.core.state import State
@@ -36,7 +37,7 @@ class GodunovStepper(Stepper):
         self.kernel_switch = self.strength and s.deviatoric_kernel != s.kernel
         self.summed = summed_materials(self.materials.eos, s.density)  # per material: density (D1)
         self.summation = bool(self.summed.any())
-        self.once = bool(solved_once(s))  # each pair solved once, for both ends (pair_stars)
+        self.once = bool(solved_once(s))  # each pair solved once, for both ends (*_pair_stars)
         self.star = np.zeros((0, 3 if self.rz else 2))  # P*, u* (rz: P mean) per entry: solved once, or recorded
         if self.rz and self.strength:  # the r-weighted stress and density of the deviatoric sums
             self._work("tau_w", (3, 3))
@@ -134,16 +135,21 @@ class GodunovStepper(Stepper):
         return grads, half, self.times.add("gradients", t0)
 
     def _hydrodynamic_stage(self, st: State, pairs: Pairs, dt: float, grads: Gradients, half: HalfStep) -> None:
-        """The pairs' Riemann problems and the rates of eq (20): solved by each end in the one
-        walk, or (solved_once) solved once per pair first, into star, for both ends."""
+        """The pairs' Riemann problems and the rates of eq (20): solved by each end in one walk
+        (order 1 Euler, two-shock), or (solved_once) solved once per pair first, into star,
+        for both ends."""
+        s = self.scheme
         entries = pairs.nbr.shape[0]
         if (self.record_stars or self.once) and self.star.shape[0] < entries:
             self.star = np.empty((entries, 3 if self.rz else 2))
-        if self.once:
-            missing = pair_stars(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.star)
-            if missing:
-                raise RuntimeError(f"{missing} pairs are missing from their other end's neighbour list")
-        godunov_rates(self.p.n, st, self.mt, pairs, self.scheme, dt, grads, half, self.rates, self.star)
+        if not self.once:
+            godunov_rates(self.p.n, st, self.mt, pairs, s, self.rates, self.star)
+            return
+        solve_pairs = exact_pair_stars if s.riemann == RIEMANN_EXACT else two_shock_pair_stars
+        missing = solve_pairs(self.p.n, st, self.mt, pairs, s, dt, grads, half, self.star)
+        if missing:
+            raise RuntimeError(f"{missing} pairs are missing from their other end's neighbour list")
+        godunov_rates_from_stars(self.p.n, st, pairs, s, self.rates, self.star)
 
     def _weighted(self, st: State, tau: np.ndarray, rows: int):
         """The stress and density of the deviatoric force and work sums: in rz r tau and rho r

@@ -291,11 +291,12 @@ def _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt, grad_rho, 
 
 @njit(cache=True, inline="always")
 def solved_once(sc):
-    """Whether each pair is solved once, at its lower index's entry (pair_stars), rather than
-    by each end itself (godunov_rates): with the exact solver, which iterates, and with the
-    reconstructions, whose six states cost more than the solver (77k bar at h = 2 dx, order 2,
-    one thread: 215 ms a step from both ends, 147 once, the lookups of the other end aside). The
-    two-shock solver at order 1 Euler is cheaper to solve twice than to store and look up."""
+    """Whether each pair is solved once, at its lower index's entry (exact_pair_stars,
+    two_shock_pair_stars), rather than by each end itself (godunov_rates): with the exact
+    solver, which iterates, and with the reconstructions, whose six states cost more than the
+    solver (77k bar at h = 2 dx, order 2, one thread: 215 ms a step from both ends, 147 once,
+    the lookups of the other end aside, 35 ms). The two-shock solver at order 1 Euler is
+    cheaper to solve twice than to store and look up."""
     return sc.riemann == RIEMANN_EXACT or sc.order == 2 or sc.half_step
 
 
@@ -313,14 +314,20 @@ def entry_of(i, j, first, count, nbr):
     return first[j] + at if at >= 0 else -1
 
 
-@njit(cache=True, parallel=True)
-def pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
-    """(P*, u*, in rz P mean) of each pair, solved once, by its lower index i, into star at i's
-    entry and, mirrored (u* negated: the other end's axis is -n_ij), at j's entry of i
-    (entry_of); a ghost row j >= n has no list. godunov_rates then reads each entry's own
-    row. The exact solver is for ideal gases only (deck check: its EOS row starts with
-    gamma). Returns the number of pairs whose other end did not list them (0 unless the
-    lists are not symmetric, which the caller reports)."""
+@njit(cache=True, inline="always")
+def _exact_star(eos_l, par_l, rho_l, u_l, p_l, c_l, eos_r, par_r, rho_r, u_r, p_r, c_r):
+    """(P*, v*) of the pair's Riemann problem by the exact ideal-gas solver (gamma: the first
+    parameter of the EOS row), in the two-shock solver's argument order."""
+    return exact_ideal_gas(rho_l, u_l, p_l, par_l[0], rho_r, u_r, p_r, par_r[0])
+
+
+@njit(cache=True, inline="always")
+def _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, solve):
+    """The loop of exact_pair_stars and two_shock_pair_stars, `solve` their solver: (P*, u*,
+    in rz P mean) of each pair, solved once, by its lower index i, into star at i's entry and,
+    mirrored (u* negated: the other end's axis is -n_ij), at j's entry of i (entry_of); a
+    ghost row j >= n has no list. Returns the number of pairs whose other end did not list
+    them (0 unless the lists are not symmetric, which the caller reports)."""
     v = st.v
     rho = st.rho
     p = st.p
@@ -341,7 +348,6 @@ def pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
     order = sc.order
     half_step = sc.half_step
     rz = sc.axisymmetric
-    exact = sc.riemann == RIEMANN_EXACT
     missing = 0
     for i in prange(n):
         for k in range(first[i], first[i] + count[i]):
@@ -351,11 +357,8 @@ def pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
             rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt,
                                                           grad_rho, grad_p, grad_v, half_step, rho_h, p_h, v_h)
             ka, kb = mat[i], mat[j]
-            if exact:
-                p_star, u_star = exact_ideal_gas(rho_l, ul, p_l, mat_par[kb, 0], rho_r, ur, p_r, mat_par[ka, 0])
-            else:
-                p_star, u_star = _two_shock_star(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
-                                                 mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
+            p_star, u_star = solve(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
+                                   mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
             star[k, 0], star[k, 1] = p_star, u_star
             if rz:
                 star[k, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r)
@@ -370,32 +373,90 @@ def pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
     return missing
 
 
+# One kernel per solver, so that a cold start compiles only the deck's (one kernel with both
+# took a cold start of the order-2 bar deck from 92 to 143 s).
+
 @njit(cache=True, parallel=True)
-def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
-    """The GSPH Euler equations with Riemann fluxes, eq (20), one walk over each list:
+def exact_pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
+    """_stars_once with the exact solver (ideal gases only; deck check: the EOS row starts
+    with gamma)."""
+    return _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _exact_star)
+
+
+@njit(cache=True, parallel=True)
+def two_shock_pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
+    """_stars_once with the two-shock solver."""
+    return _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _two_shock_star)
+
+
+@njit(cache=True, inline="always")
+def _row_rates(i, k0, solved, base, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt):
+    """Eq (20) for particle i from the solutions of its entries, solved[base + t] for its t-th
+    (P*, u*, in rz P mean):
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
     dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
     de_i/dt   = (2 / rho_i) sum_j V_j P*_ij (v_i^r - v*_ij) dW/dr
     with V_j = m_j / rho_j (vol), v_i^r = v_i . n_ij and n_ij . grad_i W_ij = dW/dr.
 
-    At order 1 Euler with the two-shock solver (closed form) each entry solves its pair's
-    Riemann problem itself (_pair_states, _two_shock_star: right state i, left j, along n_ij).
-    The other end solves the mirrored problem (sides swapped, n negated), which gives bitwise
-    the same P* and -u* (physics.two_shock, the reconstructions): the pair forces stay exactly
-    antisymmetric, with no table of solutions to share and no search for the other end. The
-    solutions of i's entries go to a scratch row first and are summed after, so that
-    independent solves overlap (46 against 59 ms a step on one thread, 77k bar at h = 2 dx).
-    Otherwise (solved_once) pair_stars, called before, solved each pair once, by its lower
-    index, into star[k] at both ends (P*, u*, in rz the mean pressure; u* negated at the
-    higher index): the same numbers, bit for bit, as each end's own solve. star has a row per
-    entry when solved once or when a tool records the solutions (record_stars), else 0 rows,
-    and the mean pressure's column only in rz.
-
     rz (physics.axisymmetric): V_j is the planar area, P* carries the pair's r-weight and
     rho_i becomes rho_i r_i in the force and work; then the hoop terms -rho v_r / r,
-    +P / (rho r) along r and its work -(P / rho) v_r / r. sc: the SchemeConfig (order,
-    riemann, half_step, axisymmetric)."""
+    +P / (rho r) along r and its work -(P / rho) v_r / r."""
+    d = v.shape[1]
+    sum_rho = 0.0
+    sum_e = 0.0
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    for t in range(count[i]):
+        k = k0 + t
+        j = nbr[k]
+        n0 = geo[k, GEO_N]
+        n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
+        n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
+        p_star = solved[base + t, 0]
+        if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
+            p_mean = solved[base + t, 2]
+            p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
+                      + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
+        v_star = solved[base + t, 1]
+        v_ir = project(v, i, n0, n1, n2, d)
+        dwdr = geo[k, GEO_DWDR]
+        vol_j = vol[j]
+        sum_rho += vol_j * (v_ir - v_star) * dwdr
+        sum_e += vol_j * p_star * (v_ir - v_star) * dwdr
+        f = -2.0 / rho[i] * vol_j * p_star * dwdr
+        a0 += f * n0
+        a1 += f * n1
+        a2 += f * n2
+    if rz:  # the weighted sums over rho_i r_i, then the hoop terms
+        r_i = radius[i]
+        a_hoop = hoop_pressure_acceleration(p[i], rho[i], r_i)
+        acc[i, 0] = a0 / r_i + a_hoop
+        acc[i, 1] = a1 / r_i
+        drho_dt[i] = 2.0 * rho[i] * sum_rho + hoop_density_rate(rho[i], v[i, 0], r_i)
+        de_dt[i] = 2.0 / rho[i] * sum_e / r_i - a_hoop * v[i, 0]
+        return
+    acc[i, 0] = a0
+    if d > 1:
+        acc[i, 1] = a1
+    if d > 2:
+        acc[i, 2] = a2
+    drho_dt[i] = 2.0 * rho[i] * sum_rho
+    de_dt[i] = 2.0 / rho[i] * sum_e
+
+
+@njit(cache=True, parallel=True)
+def godunov_rates(n, st, mt, pr, sc, rates, star):
+    """The GSPH Euler equations with Riemann fluxes, eq (20) (_row_rates), at order 1 Euler with
+    the two-shock solver, one walk over each list: each entry solves its pair's Riemann problem
+    itself from the particle values (right state i, left j, along n_ij; _two_shock_star). The
+    other end solves the mirrored problem (sides swapped, n negated), which gives bitwise the
+    same P* and -u* (physics.two_shock): the pair forces stay exactly antisymmetric, with no
+    table of solutions to share and no search for the other end. The solutions of i's entries
+    go to a scratch row first and are summed after, so that independent solves overlap (46
+    against 59 ms a step on one thread, 77k bar at h = 2 dx). star has a row per entry when a
+    tool records the solutions (record_stars), else 0 rows. sc: the SchemeConfig."""
     # The groups are unpacked here, one field per statement, and the loop hands plain arrays
     # on (core.state: a group read inside a parallel loop cost the pair loop 2.6x).
     v = st.v
@@ -412,20 +473,11 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
     count = pr.count
     nbr = pr.nbr
     geo = pr.geo
-    grad_rho = gr.rho
-    grad_p = gr.p
-    grad_v = gr.v
-    rho_h = hs.rho
-    p_h = hs.p
-    v_h = hs.v
-    order = sc.order
-    half_step = sc.half_step
     rz = sc.axisymmetric
     drho_dt = rates.drho_dt
     acc = rates.acc
     de_dt = rates.de_dt
     record = star.shape[0] > 0
-    once = solved_once(sc)  # pair_stars solved each pair once, by its lower index
     d = v.shape[1]
     for blk in prange((n + BLOCK - 1) // BLOCK):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
@@ -436,63 +488,45 @@ def godunov_rates(n, st, mt, pr, sc, dt, gr, hs, rates, star):
         for i in range(lo, hi):
             k0 = first[i]
             for t in range(count[i]):
-                j = nbr[k0 + t]
-                if once:  # pair_stars solved it, for both ends
-                    for col in range(star.shape[1]):
-                        solved[t, col] = star[k0 + t, col]
-                    continue
-                rho_r, ur, p_r, rho_l, ul, p_l = _pair_states(i, j, k0 + t, v, rho, p, c, mat, mat_eos, geo, order,
-                                                              dt, grad_rho, grad_p, grad_v, half_step, rho_h, p_h,
-                                                              v_h)
-                ka, kb = mat[i], mat[j]
-                solved[t, 0], solved[t, 1] = _two_shock_star(mat_eos[kb], mat_par[kb], rho_l, ul, p_l, c[j],
-                                                             mat_eos[ka], mat_par[ka], rho_r, ur, p_r, c[i])
-                solved[t, 2] = acoustic_mean_pressure(rho_l, c[j], p_l, rho_r, c[i], p_r) if rz else 0.0
-            if record and not once:
-                for t in range(count[i]):
-                    for col in range(star.shape[1]):
-                        star[k0 + t, col] = solved[t, col]
-            sum_rho = 0.0
-            sum_e = 0.0
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            for t in range(count[i]):
                 k = k0 + t
                 j = nbr[k]
                 n0 = geo[k, GEO_N]
                 n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
                 n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
-                p_star = solved[t, 0]
-                if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
-                    p_mean = solved[t, 2]
-                    p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
-                              + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
-                v_star = solved[t, 1]
-                v_ir = project(v, i, n0, n1, n2, d)
-                dwdr = geo[k, GEO_DWDR]
-                vol_j = vol[j]
-                sum_rho += vol_j * (v_ir - v_star) * dwdr
-                sum_e += vol_j * p_star * (v_ir - v_star) * dwdr
-                f = -2.0 / rho[i] * vol_j * p_star * dwdr
-                a0 += f * n0
-                a1 += f * n1
-                a2 += f * n2
-            if rz:  # the weighted sums over rho_i r_i, then the hoop terms
-                r_i = radius[i]
-                a_hoop = hoop_pressure_acceleration(p[i], rho[i], r_i)
-                acc[i, 0] = a0 / r_i + a_hoop
-                acc[i, 1] = a1 / r_i
-                drho_dt[i] = 2.0 * rho[i] * sum_rho + hoop_density_rate(rho[i], v[i, 0], r_i)
-                de_dt[i] = 2.0 / rho[i] * sum_e / r_i - a_hoop * v[i, 0]
-                continue
-            acc[i, 0] = a0
-            if d > 1:
-                acc[i, 1] = a1
-            if d > 2:
-                acc[i, 2] = a2
-            drho_dt[i] = 2.0 * rho[i] * sum_rho
-            de_dt[i] = 2.0 / rho[i] * sum_e
+                ur = project(v, i, n0, n1, n2, d)
+                ul = project(v, j, n0, n1, n2, d)
+                ka, kb = mat[i], mat[j]
+                solved[t, 0], solved[t, 1] = _two_shock_star(mat_eos[kb], mat_par[kb], rho[j], ul, p[j], c[j],
+                                                             mat_eos[ka], mat_par[ka], rho[i], ur, p[i], c[i])
+                solved[t, 2] = acoustic_mean_pressure(rho[j], c[j], p[j], rho[i], c[i], p[i]) if rz else 0.0
+            if record:
+                for t in range(count[i]):
+                    for col in range(star.shape[1]):
+                        star[k0 + t, col] = solved[t, col]
+            _row_rates(i, k0, solved, 0, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt)
+
+
+@njit(cache=True, parallel=True)
+def godunov_rates_from_stars(n, st, pr, sc, rates, star):
+    """Eq (20) (_row_rates) from the solutions exact_pair_stars or two_shock_pair_stars left in
+    star for both ends of every pair: with the exact solver, which iterates, and with the
+    reconstructions, whose six states cost more than the solver (solved_once)."""
+    v = st.v
+    rho = st.rho
+    p = st.p
+    vol = st.vol
+    x = st.x
+    radius = st.radius
+    first = pr.first
+    count = pr.count
+    nbr = pr.nbr
+    geo = pr.geo
+    rz = sc.axisymmetric
+    drho_dt = rates.drho_dt
+    acc = rates.acc
+    de_dt = rates.de_dt
+    for i in prange(n):
+        _row_rates(i, first[i], star, first[i], v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt)
 
 
 # A MUSCL state may differ from its particle's value by at most this factor (density, and
