@@ -173,10 +173,11 @@ def test_each_end_solves_the_mirror_image(deck, overrides):
     assert star.shape[1] == (3 if case.scheme.axisymmetric else 2)
 
 
-def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypatch):
+def test_entry_of_finds_the_other_end_and_a_missing_one_gives_nan(monkeypatch):
     """entry_of scans j's list for i: the entry where it is (first, middle, last), -1 where it
-    is not. exact_pair_stars (two_shock_pair_stars alike) counts the pairs their other end does not list (lists that are not
-    symmetric), and the stepper stops on them instead of reading a stale solution."""
+    is not. A pair its other end does not list (the lists of a run gone unstable, h < 0, are
+    not symmetric) gets NaN at its lower index, so that the guard reports that particle
+    instead of the rates reading a stale solution."""
     first = np.array([0, 3, 5], dtype=np.int64)
     count = np.array([3, 2, 4], dtype=np.int64)
     nbr = np.array([1, 2, 7, 0, 2, 4, 0, 1, 9], dtype=np.int32)
@@ -189,25 +190,31 @@ def test_entry_of_finds_the_other_end_and_a_missing_one_stops_the_step(monkeypat
 
     import gsph_cli.core.gsph as gsph
     calls = []
-    solve = gsph.exact_pair_stars
+    solve, sums = gsph.exact_pair_stars, gsph.godunov_rates_from_stars
     monkeypatch.setattr(gsph, "exact_pair_stars", lambda *a: calls.append(a) or solve(*a))
+    monkeypatch.setattr(gsph, "godunov_rates_from_stars", lambda *a: calls.append(a) or sums(*a))
     p, stepper = stepped("sod.toml", ["bodies.*.spacing=0.02"], 1)  # the exact solver: solved once
-    args = list(calls[-1])
-    pairs = args[3]
-    assert stepper.once and solve(*args) == 0
+    args, rate_args = list(calls[-2]), calls[-1]
+    pairs, star, rates = args[3], args[8], rate_args[4]
+    assert stepper.once
     i = p.n // 2  # take i out of the list of a real neighbour j > i: the pair has lost its other end
-    j = max(int(pairs.nbr[k]) for k in range(pairs.first[i], pairs.first[i] + pairs.count[i]) if pairs.nbr[k] < p.n)
-    assert i < j < p.n
+    ks = range(pairs.first[i], pairs.first[i] + pairs.count[i])
+    j = max(int(pairs.nbr[k]) for k in ks if pairs.nbr[k] < p.n)
+    k = next(k for k in ks if pairs.nbr[k] == j)
+    assert i < j
+    solve(*args)
+    assert np.isfinite(star[k]).all()
     nbr, count = pairs.nbr.copy(), pairs.count.copy()
-    row = [int(pairs.nbr[k]) for k in range(pairs.first[j], pairs.first[j] + pairs.count[j]) if pairs.nbr[k] != i]
+    row = [int(pairs.nbr[e]) for e in range(pairs.first[j], pairs.first[j] + pairs.count[j]) if pairs.nbr[e] != i]
     nbr[pairs.first[j]:pairs.first[j] + len(row)] = row
     count[j] -= 1
-    args[3] = pairs._replace(count=count, nbr=nbr)
-    assert solve(*args) == 1
-
-    monkeypatch.setattr(gsph, "exact_pair_stars", lambda *a: 1)
-    with pytest.raises(RuntimeError, match="1 pairs are missing"):
-        stepper.step(stepper.stable_dt())
+    broken = pairs._replace(count=count, nbr=nbr)
+    args[3] = broken
+    solve(*args)
+    assert np.isnan(star[k]).all()
+    sums(rate_args[0], rate_args[1], broken, rate_args[3], rates, star)
+    assert np.isnan(rates.acc[i]).all() and np.isnan(rates.de_dt[i])
+    assert np.isfinite(np.delete(rates.de_dt[:p.n], i)).all()
 
 
 def test_reorder_keeps_every_particle_whole():

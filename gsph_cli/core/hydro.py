@@ -8,6 +8,7 @@ bit for bit, so the pair forces are exactly antisymmetric and momentum is conser
 round-off.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -326,8 +327,8 @@ def _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, solve):
     """The loop of exact_pair_stars and two_shock_pair_stars, `solve` their solver: (P*, u*,
     in rz P mean) of each pair, solved once, by its lower index i, into star at i's entry and,
     mirrored (u* negated: the other end's axis is -n_ij), at j's entry of i (entry_of); a
-    ghost row j >= n has no list. Returns the number of pairs whose other end did not list
-    them (0 unless the lists are not symmetric, which the caller reports)."""
+    ghost row j >= n has no list. A pair its other end does not list (the lists of a run gone
+    unstable, with h < 0, are not symmetric) gets NaN at i, which the run's guard reports."""
     v = st.v
     rho = st.rho
     p = st.p
@@ -348,7 +349,6 @@ def _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, solve):
     order = sc.order
     half_step = sc.half_step
     rz = sc.axisymmetric
-    missing = 0
     for i in prange(n):
         for k in range(first[i], first[i] + count[i]):
             j = nbr[k]
@@ -365,12 +365,12 @@ def _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, solve):
             if j < n:
                 km = entry_of(i, j, first, count, nbr)
                 if km < 0:
-                    missing += 1
+                    for col in range(star.shape[1]):
+                        star[k, col] = math.nan
                     continue
                 star[km, 0], star[km, 1] = p_star, -u_star
                 if rz:
                     star[km, 2] = star[k, 2]
-    return missing
 
 
 # One kernel per solver, so that a cold start compiles only the deck's (one kernel with both
@@ -380,13 +380,13 @@ def _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, solve):
 def exact_pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
     """_stars_once with the exact solver (ideal gases only; deck check: the EOS row starts
     with gamma)."""
-    return _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _exact_star)
+    _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _exact_star)
 
 
 @njit(cache=True, parallel=True)
 def two_shock_pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
     """_stars_once with the two-shock solver."""
-    return _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _two_shock_star)
+    _stars_once(n, st, mt, pr, sc, dt, gr, hs, star, _two_shock_star)
 
 
 @njit(cache=True, inline="always")
