@@ -141,7 +141,7 @@ class GodunovStepper(Stepper):
         s = self.scheme
         entries = pairs.nbr.shape[0]
         if (self.record_stars or self.once) and self.star.shape[0] < entries:
-            self.star = np.empty((entries, 3 if self.rz else 2))
+            self.star = np.empty((entries, self.star.shape[1]))
         if not self.once:
             godunov_rates(self.p.n, st, self.mt, pairs, s, self.rates, self.star)
             return
