@@ -173,6 +173,53 @@ def test_each_end_solves_the_mirror_image(deck, overrides):
     assert star.shape[1] == (3 if case.scheme.axisymmetric else 2)
 
 
+@pytest.mark.parametrize("deck, overrides", [
+    ("sod.toml", ["bodies.*.spacing=0.02"]),  # gases: the floor of P* at 0
+    ("taylor_bar_copper_rz.toml", ["bodies.*.spacing=0.8e-3"]),  # solids in tension; rz: the mean pressure
+])
+def test_each_entry_solves_its_own_pair(monkeypatch, deck, overrides):
+    """godunov_rates solves a list's problems in a batch (gathered left states, two_shock_row,
+    the gas floor after): each entry's P* and u* must be _two_shock_star of its own pair's
+    states, bit for bit, and in rz its mean pressure acoustic_mean_pressure's. The velocities
+    are scrambled first, so that many pairs separate hard enough for P* < 0: gases must floor
+    it, solids keep the tension."""
+    import gsph_cli.core.gsph as gsph
+    from gsph_cli.core.hydro import _two_shock_star
+    from gsph_cli.physics.axisymmetric import acoustic_mean_pressure
+    from gsph_cli.physics.eos import eos_shock_parameters
+    from gsph_cli.physics.two_shock import two_shock
+
+    calls = []
+    rates = gsph.godunov_rates
+    monkeypatch.setattr(gsph, "godunov_rates", lambda *a: calls.append(a) or rates(*a))
+    order1 = ["scheme.riemann=two_shock", "scheme.reconstruction=1", "scheme.time_integration=euler"]
+    p, stepper = stepped(deck, overrides + order1, 2)
+    n, st, mt, pairs, sc, out, _ = calls[-1]
+    c = np.max(st.c[:n])
+    st.v[:] = np.random.default_rng(3).normal(0.0, 2.0 * c, st.v.shape)
+    star = np.full((pairs.nbr.shape[0], 3 if sc.axisymmetric else 2), np.nan)
+    rates(n, st, mt, pairs, sc, out, star)
+    tension = floored = 0
+    for i in range(n):
+        for k in range(pairs.first[i], pairs.first[i] + pairs.count[i]):
+            j = pairs.nbr[k]
+            nk = pairs.geo[k, GEO_N:]
+            ka, kb = st.mat[i], st.mat[j]
+            want = _two_shock_star(mt.eos[kb], mt.par[kb], st.rho[j], st.v[j] @ nk, st.p[j], st.c[j],
+                                   mt.eos[ka], mt.par[ka], st.rho[i], st.v[i] @ nk, st.p[i], st.c[i])
+            assert (star[k, 0], star[k, 1]) == want, (i, j)
+            if sc.axisymmetric:
+                assert star[k, 2] == acoustic_mean_pressure(st.rho[j], st.c[j], st.p[j], st.rho[i], st.c[i], st.p[i])
+            a_l, big_a_l = eos_shock_parameters(mt.eos[kb], mt.par[kb], st.rho[j], st.p[j], st.c[j])
+            a_r, big_a_r = eos_shock_parameters(mt.eos[ka], mt.par[ka], st.rho[i], st.p[i], st.c[i])
+            raw, _ = two_shock(st.rho[j], st.v[j] @ nk, st.p[j], a_l, big_a_l, st.rho[i], st.v[i] @ nk, st.p[i], a_r,
+                               big_a_r)
+            tension += raw < 0.0
+            floored += raw < 0.0 and want[0] == 0.0
+    assert tension > 0
+    assert floored == (tension if deck == "sod.toml" else 0)
+
+
 def test_entry_of_finds_the_other_end_and_a_missing_one_gives_nan(monkeypatch):
     """entry_of scans j's list for i: the entry where it is (first, middle, last), -1 where it
     is not. A pair its other end does not list (the lists of a run gone unstable, h < 0, are

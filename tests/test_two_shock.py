@@ -258,6 +258,28 @@ def test_mirror_symmetry_bitwise():
         assert u_m == -u_star, k
 
 
+def test_row_solver_is_the_scalar_solver_bitwise():
+    """two_shock_row (one right side against m left states, vectorised) gives bit for bit
+    what two_shock gives problem by problem, the ties and A = 0 of random_states included."""
+    from gsph_cli.physics.two_shock import two_shock_row
+
+    rho, u, p, a, big_a = random_states(4000, 23)
+    m = 37  # not a multiple of the vector width: the loop's remainder is run too
+    for first in range(0, rho.shape[0] - m, m):
+        rows = slice(first, first + m)
+        right = (rho[first, 1], p[first, 1], a[first, 1], big_a[first, 1])
+        p_star = np.full(m + 3, np.nan)
+        u_star = np.full(m + 3, np.nan)
+        two_shock_row(m, rho[rows, 0], u[rows, 0], p[rows, 0], a[rows, 0], big_a[rows, 0],
+                      right[0], u[rows, 1], right[1], right[2], right[3], p_star, u_star)
+        for t in range(m):
+            k = first + t
+            want = two_shock(rho[k, 0], u[k, 0], p[k, 0], a[k, 0], big_a[k, 0],
+                             right[0], u[k, 1], right[1], right[2], right[3])
+            assert (p_star[t], u_star[t]) == want, k
+        assert np.isnan(p_star[m:]).all() and np.isnan(u_star[m:]).all()  # nothing past m
+
+
 def test_random_states_satisfy_both_branches():
     """Every random state (tension included): both branch equations hold at (p*, u*)."""
     rho, u, p, a, big_a = random_states(3000, 5)

@@ -24,7 +24,7 @@ from gsph_cli.physics.axisymmetric import (acoustic_mean_pressure, hoop_density_
                                             hoop_strain_rate, pair_dissipation_radius, pair_radius)
 from gsph_cli.physics.gradient_correction import moment_inverse
 from gsph_cli.physics.riemann import exact_ideal_gas
-from gsph_cli.physics.two_shock import two_shock
+from gsph_cli.physics.two_shock import two_shock, two_shock_row
 
 RIEMANN_EXACT = 0
 RIEMANN_TWO_SHOCK = 1
@@ -226,18 +226,20 @@ def half_step_states(n, dt, st, gr, acc_dev, rz, hs):
 
 
 @njit(cache=True, inline="always")
+def _gas_floor(p_star, gas_l, gas_r):
+    """The two-shock solver may return P* < 0 for separating states: real tension between
+    solids, but a gas cannot pull, so P* is floored at 0 when either side is a gas."""
+    return 0.0 if p_star < 0.0 and (gas_l or gas_r) else p_star
+
+
+@njit(cache=True, inline="always")
 def _two_shock_star(eos_l, par_l, rho_l, u_l, p_l, c_l, eos_r, par_r, rho_r, u_r, p_r, c_r):
     """(P*, v*) of the pair's Riemann problem along its axis by the two-shock solver, each side
-    with its own EOS.
-
-    The solver may return P* < 0 for separating states: real tension between solids, but a
-    gas cannot pull, so P* is floored at 0 when either side is a gas."""
+    with its own EOS, P* floored for a gas (_gas_floor)."""
     a_l, big_a_l = eos_shock_parameters(eos_l, par_l, rho_l, p_l, c_l)
     a_r, big_a_r = eos_shock_parameters(eos_r, par_r, rho_r, p_r, c_r)
     p_star, u_star = two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r)
-    if p_star < 0.0 and (eos_is_gas(eos_l) or eos_is_gas(eos_r)):
-        p_star = 0.0
-    return p_star, u_star
+    return _gas_floor(p_star, eos_is_gas(eos_l), eos_is_gas(eos_r)), u_star
 
 
 @njit(cache=True, inline="always")
@@ -390,9 +392,10 @@ def two_shock_pair_stars(n, st, mt, pr, sc, dt, gr, hs, star):
 
 
 @njit(cache=True, inline="always")
-def _row_rates(i, k0, solved, base, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt):
-    """Eq (20) for particle i from the solutions of its entries, solved[base + t] for its t-th
-    (P*, u*, in rz P mean):
+def _row_rates(i, k0, p_stars, u_stars, p_means, base, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt,
+               acc, de_dt):
+    """Eq (20) for particle i from the solutions of its entries, P*, u* (and in rz the mean
+    pressure) of its t-th at base + t of p_stars, u_stars (p_means):
 
     drho_i/dt = 2 rho_i sum_j V_j (v_i^r - v*_ij) dW/dr
     dv_i/dt   = -(2 / rho_i) sum_j V_j P*_ij grad_i W_ij
@@ -414,12 +417,12 @@ def _row_rates(i, k0, solved, base, v, rho, p, x, radius, vol, count, nbr, geo, 
         n0 = geo[k, GEO_N]
         n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
         n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
-        p_star = solved[base + t, 0]
+        p_star = p_stars[base + t]
         if rz:  # r-weights: odd for the mean pressure, positive for the dissipation
-            p_mean = solved[base + t, 2]
+            p_mean = p_means[base + t]
             p_star = (p_mean * pair_radius(x[i, 0], x[j, 0])
                       + (p_star - p_mean) * pair_dissipation_radius(radius[i], radius[j]))
-        v_star = solved[base + t, 1]
+        v_star = u_stars[base + t]
         v_ir = project(v, i, n0, n1, n2, d)
         dwdr = geo[k, GEO_DWDR]
         vol_j = vol[j]
@@ -450,13 +453,14 @@ def _row_rates(i, k0, solved, base, v, rho, p, x, radius, vol, count, nbr, geo, 
 def godunov_rates(n, st, mt, pr, sc, rates, star):
     """The GSPH Euler equations with Riemann fluxes, eq (20) (_row_rates), at order 1 Euler with
     the two-shock solver, one walk over each list: each entry solves its pair's Riemann problem
-    itself from the particle values (right state i, left j, along n_ij; _two_shock_star). The
-    other end solves the mirrored problem (sides swapped, n negated), which gives bitwise the
-    same P* and -u* (physics.two_shock): the pair forces stay exactly antisymmetric, with no
-    table of solutions to share and no search for the other end. The solutions of i's entries
-    go to a scratch row first and are summed after, so that independent solves overlap (46
-    against 59 ms a step on one thread, 77k bar at h = 2 dx). star has a row per entry when a
-    tool records the solutions (record_stars), else 0 rows. sc: the SchemeConfig."""
+    itself from the particle values (right state i, left j, along n_ij). The other end solves
+    the mirrored problem (sides swapped, n negated), which gives bitwise the same P* and -u*
+    (physics.two_shock): the pair forces stay exactly antisymmetric, with no table of
+    solutions to share and no search for the other end. Per list: the left states gathered
+    into scratch rows, solved by two_shock_row (vectorised), floored for a gas (_gas_floor),
+    then summed; the arithmetic of _two_shock_star entry by entry, in 0.68x its time (77k bar
+    at h = 2 dx, two threads). star has a row per entry when a tool records the solutions
+    (record_stars), else 0 rows. sc: the SchemeConfig."""
     # The groups are unpacked here, one field per statement, and the loop hands plain arrays
     # on (core.state: a group read inside a parallel loop cost the pair loop 2.6x).
     v = st.v
@@ -484,26 +488,49 @@ def godunov_rates(n, st, mt, pr, sc, rates, star):
         longest = 0
         for i in range(lo, hi):
             longest = max(longest, count[i])
-        solved = np.empty((longest, 3))  # P*, u*, P mean of the entries of one list
+        # one list's problems: the left states (j), i's velocity along each axis, the solutions
+        rho_l = np.empty(longest)
+        u_l = np.empty(longest)
+        p_l = np.empty(longest)
+        a_l = np.empty(longest)
+        big_a_l = np.empty(longest)
+        gas_l = np.empty(longest, dtype=np.bool_)
+        u_r = np.empty(longest)
+        p_star = np.empty(longest)
+        u_star = np.empty(longest)
+        p_mean = np.zeros(longest if rz else 1)
         for i in range(lo, hi):
             k0 = first[i]
-            for t in range(count[i]):
+            m = count[i]
+            ka = mat[i]
+            a_r, big_a_r = eos_shock_parameters(mat_eos[ka], mat_par[ka], rho[i], p[i], c[i])
+            gas_r = eos_is_gas(mat_eos[ka])
+            for t in range(m):
                 k = k0 + t
                 j = nbr[k]
                 n0 = geo[k, GEO_N]
                 n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
                 n2 = geo[k, GEO_N + 2] if d > 2 else 0.0
-                ur = project(v, i, n0, n1, n2, d)
-                ul = project(v, j, n0, n1, n2, d)
-                ka, kb = mat[i], mat[j]
-                solved[t, 0], solved[t, 1] = _two_shock_star(mat_eos[kb], mat_par[kb], rho[j], ul, p[j], c[j],
-                                                             mat_eos[ka], mat_par[ka], rho[i], ur, p[i], c[i])
-                solved[t, 2] = acoustic_mean_pressure(rho[j], c[j], p[j], rho[i], c[i], p[i]) if rz else 0.0
+                u_r[t] = project(v, i, n0, n1, n2, d)
+                u_l[t] = project(v, j, n0, n1, n2, d)
+                kb = mat[j]
+                rho_l[t] = rho[j]
+                p_l[t] = p[j]
+                a_l[t], big_a_l[t] = eos_shock_parameters(mat_eos[kb], mat_par[kb], rho[j], p[j], c[j])
+                gas_l[t] = eos_is_gas(mat_eos[kb])
+                if rz:
+                    p_mean[t] = acoustic_mean_pressure(rho[j], c[j], p[j], rho[i], c[i], p[i])
+            two_shock_row(m, rho_l, u_l, p_l, a_l, big_a_l, rho[i], u_r, p[i], a_r, big_a_r, p_star, u_star)
+            for t in range(m):
+                p_star[t] = _gas_floor(p_star[t], gas_l[t], gas_r)
             if record:
-                for t in range(count[i]):
-                    for col in range(star.shape[1]):
-                        star[k0 + t, col] = solved[t, col]
-            _row_rates(i, k0, solved, 0, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt)
+                for t in range(m):
+                    star[k0 + t, 0] = p_star[t]
+                    star[k0 + t, 1] = u_star[t]
+                    if rz:
+                        star[k0 + t, 2] = p_mean[t]
+            _row_rates(i, k0, p_star, u_star, p_mean, 0, v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt,
+                       acc, de_dt)
 
 
 @njit(cache=True, parallel=True)
@@ -525,8 +552,12 @@ def godunov_rates_from_stars(n, st, pr, sc, rates, star):
     drho_dt = rates.drho_dt
     acc = rates.acc
     de_dt = rates.de_dt
+    p_stars = star[:, 0]
+    u_stars = star[:, 1]
+    p_means = star[:, star.shape[1] - 1]  # rz: the P mean; never read otherwise
     for i in prange(n):
-        _row_rates(i, first[i], star, first[i], v, rho, p, x, radius, vol, count, nbr, geo, rz, drho_dt, acc, de_dt)
+        _row_rates(i, first[i], p_stars, u_stars, p_means, first[i], v, rho, p, x, radius, vol, count, nbr, geo, rz,
+                   drho_dt, acc, de_dt)
 
 
 # A MUSCL state may differ from its particle's value by at most this factor (density, and

@@ -129,3 +129,18 @@ def two_shock(rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r):
     p_star = 0.5 * (_branch_pressure(p_l, rho_l, a_l, big_a_l, x_l)
                     + _branch_pressure(p_r, rho_r, a_r, big_a_r, x_r))
     return p_star, ubar + y
+
+
+@njit(cache=True, error_model="numpy")
+def two_shock_row(m, rho_l, u_l, p_l, a_l, big_a_l, rho_r, u_r, p_r, a_r, big_a_r, p_star, u_star):
+    """two_shock for m problems that share the right side's rho_r, p_r, a_r, big_a_r (one
+    particle against its neighbours), their other inputs the first m entries of arrays, into
+    p_star[:m] and u_star[:m]; the same arithmetic, so bitwise the same results.
+
+    A function of its own and not inlined into the caller's parallel loop: called, its loop
+    is vectorised (four solves to an AVX2 instruction: the select-only solve has no branch
+    to stop it); inlined there, it stays scalar (77k bar at h = 2 dx, order 1: the rates
+    kernel 47 -> 32 ms, two threads)."""
+    for t in range(m):
+        p_star[t], u_star[t] = two_shock(rho_l[t], u_l[t], p_l[t], a_l[t], big_a_l[t],
+                                         rho_r, u_r[t], p_r, a_r, big_a_r)
