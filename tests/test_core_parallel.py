@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, GEO_R, NeighbourSearch, build_neighbour_lists, cell_keys,
+from gsph_cli.core.neighbours import (GEO_DWDR, GEO_N, NeighbourSearch, build_neighbour_lists, cell_keys,
                                       slot_size)
 from gsph_cli.core.gsph import GodunovStepper
 from gsph_cli.core.hydro import entry_of
@@ -73,7 +73,7 @@ def test_neighbour_lists_are_the_brute_force_pairs(dim):
             js = nbr[first[i]:first[i] + count[i]]
             assert sorted(js) == list(np.flatnonzero(near[i])), i
             for k, j in zip(ks, js):
-                assert geo[k, GEO_R] == pytest.approx(r[i, j], rel=1e-12)
+                assert geo[k, GEO_N + dim] == pytest.approx(r[i, j], rel=1e-12)
                 assert geo[k, GEO_DWDR] == pytest.approx(kernel_dwdr(M4, r[i, j], 0.5 * (h[i] + h[j]), dim),
                                                          rel=1e-10)
                 np.testing.assert_allclose(geo[k, GEO_N:GEO_N + dim], (x[i] - x[j]) / r[i, j], rtol=1e-10,
@@ -138,8 +138,8 @@ def test_every_entry_has_its_mirror(dim):
             for k in range(first[i], first[i] + count[i]):
                 km = ends[k]
                 assert km >= 0 and nbr[km] == i
-                assert geo[km, GEO_R] == geo[k, GEO_R] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
-                assert np.array_equal(geo[km, GEO_N:], -geo[k, GEO_N:])
+                assert geo[km, GEO_N + dim] == geo[k, GEO_N + dim] and geo[km, GEO_DWDR] == geo[k, GEO_DWDR]
+                assert np.array_equal(geo[km, GEO_N:GEO_N + dim], -geo[k, GEO_N:GEO_N + dim])
 
 
 @pytest.mark.parametrize("deck, overrides", [
@@ -203,7 +203,7 @@ def test_each_entry_solves_its_own_pair(monkeypatch, deck, overrides):
     for i in range(n):
         for k in range(pairs.first[i], pairs.first[i] + pairs.count[i]):
             j = pairs.nbr[k]
-            nk = pairs.geo[k, GEO_N:]
+            nk = pairs.geo[k, GEO_N:GEO_N + st.v.shape[1]]
             ka, kb = st.mat[i], st.mat[j]
             want = _two_shock_star(mt.eos[kb], mt.par[kb], st.rho[j], st.v[j] @ nk, st.p[j], st.c[j],
                                    mt.eos[ka], mt.par[ka], st.rho[i], st.v[i] @ nk, st.p[i], st.c[i])

@@ -8,7 +8,7 @@ import numpy as np
 
 from gsph_cli.core.deviatoric import deviator_divergence, half_step_stress
 from gsph_cli.core.hydro import Gradients, HalfStep, half_step_states
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, NeighbourSearch
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, NeighbourSearch
 from gsph_cli.core.state import Materials, State
 from gsph_cli.materials.mie_gruneisen import CODE as MIE_GRUNEISEN
 from gsph_cli.materials.von_mises import CODE as VON_MISES
@@ -106,7 +106,7 @@ def test_deviator_divergence_3d_linear_field():
             j = pairs.nbr[k]
             nvec = pairs.geo[k, GEO_N:GEO_N + 3]
             grad_w = pairs.geo[k, GEO_DWDR] * nvec
-            m[i] += vol[j] * np.outer(-pairs.geo[k, GEO_R] * nvec, grad_w)
+            m[i] += vol[j] * np.outer(-pairs.geo[k, GEO_N + 3] * nvec, grad_w)
     want = np.einsum("abc,icb->ia", t3, m) / RHO
     assert np.allclose(acc, want, rtol=1e-10, atol=1e-9 * np.abs(want).max())
     inner = np.all((x > 2.5 * dx) & (x < 6.5 * dx), axis=1)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gsph_cli.case import build_case
-from gsph_cli.core.neighbours import GEO_R, NeighbourSearch, PairLists, lists_hold
+from gsph_cli.core.neighbours import GEO_DWDR, NeighbourSearch, PairLists, lists_hold
 from gsph_cli.deck import load_deck
 from gsph_cli.physics.kernels import M4
 from tests.conftest import DECKS
@@ -110,4 +110,7 @@ def test_the_kept_layout_and_lists_are_a_new_layouts(deck, overrides, steps):
         assert mine == _by_neighbour(twin_pairs, p.n, twin._buf["x"][:twin_rows])
         assert rows >= twin_rows  # the layout reaches kappa (1 + s) max h
     assert 1 < stepper.lists.builds < steps // 2, stepper.lists.builds
-    assert np.all(pairs.geo[pairs.first[0]:pairs.first[0] + pairs.count[0], GEO_R] > 0.0)
+    # the kept lists carry their geometry: dW/dr < 0 within reach, and r only where a loop reads it
+    assert np.all(pairs.geo[pairs.first[0]:pairs.first[0] + pairs.count[0], GEO_DWDR] < 0.0)
+    assert stepper._reads_distances() == (case.scheme.order == 2 or case.scheme.half_step)
+    assert pairs.geo.shape[1] == p.dimension + 1 + stepper._reads_distances()

@@ -69,7 +69,7 @@ from numba import njit, prange
 
 from gsph_cli.core.hydro import velocity_gradient
 from gsph_cli.core.integrate import update_pressure
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R, pair_geometry
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, pair_geometry
 from gsph_cli.core.state import BLOCK
 from gsph_cli.core.stepper import Stepper
 from gsph_cli.physics.axisymmetric import (hoop_density_rate, hoop_pressure_acceleration, hoop_strain_rate,
@@ -136,7 +136,7 @@ def avsph_rates(n, st, pr, mt, alpha, beta, strength, rates, dtau_dt, rz):
             for k in range(first[i], first[i] + count[i]):
                 j = nbr[k]
                 dwdr = geo[k, GEO_DWDR]
-                r = geo[k, GEO_R]
+                r = geo[k, GEO_N + d]
                 n0 = geo[k, GEO_N]
                 w0 = v[i, 0] - v[j, 0]  # v_ij
                 n1 = n2 = w1 = w2 = 0.0

@@ -50,7 +50,7 @@ half-empty).
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.neighbours import GEO_R
+from gsph_cli.core.neighbours import GEO_N
 from gsph_cli.materials import GAS_CODES
 from gsph_cli.physics.axisymmetric import radius_of
 from gsph_cli.physics.kernels import kernel_w
@@ -87,7 +87,7 @@ def summation_density(n, st, pairs, summed, kernel, rz):
         s = kernel_w(kernel, 0.0, h[i], d)
         for k in range(first[i], first[i] + count[i]):
             j = nbr[k]
-            s += kernel_w(kernel, geo[k, GEO_R], 0.5 * (h[i] + h[j]), d)
+            s += kernel_w(kernel, geo[k, GEO_N + d], 0.5 * (h[i] + h[j]), d)
         rho[i] = m[i] * s / radius_of(x[i, 0], h[i]) if rz else m[i] * s
 
 

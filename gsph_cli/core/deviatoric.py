@@ -10,8 +10,9 @@ Four gathers, each fused with the per-particle update that follows it, in three 
 of the lists: stress predictor; force and velocity update; work and energy update with
 the stress corrector (both read only velocities final after the force, so one walk
 gathers both). The pair
-geometry (dW/dr, n_ij) comes from the neighbour search, or from the predicted positions
-of eq (29) when the deviatoric kernel differs.
+geometry (dW/dr and n_ij, columns GEO_DWDR and GEO_N + a; the stage never reads r_ij) comes
+from the neighbour search, or from the predicted positions of eq (29) when the deviatoric
+kernel differs.
 """
 
 from typing import NamedTuple

@@ -32,6 +32,12 @@ class GodunovStepper(Stepper):
 
     record_stars = False  # True: every entry's Riemann solution is kept in self.star (diagnostics)
 
+    def _reads_distances(self) -> bool:
+        """r_ij: the moments of the gradients (order 2, hancock) and their slopes, and the
+        summation density; the order-1 walks read dW/dr and n_ij alone."""
+        s = self.scheme
+        return s.order == 2 or s.half_step or bool(summed_materials(self.materials.eos, s.density).any())
+
     def _allocate(self, n: int, d: int) -> None:
         s = self.scheme
         self.kernel_switch = self.strength and s.deviatoric_kernel != s.kernel
@@ -60,7 +66,7 @@ class GodunovStepper(Stepper):
                 self._work(name, shape)
             if self.kernel_switch:
                 self._work("x_dev", (d,))
-                self.geo_dev = np.zeros((0, 2 + d))
+                self.geo_dev = np.zeros((0, self.lists.geo.shape[1]))
         self._no_gradients = Gradients(np.zeros((1, d)), np.zeros((1, d)), np.zeros((1, d, d)))  # never read
 
     def step(self, dt: float) -> None:

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
 from gsph_cli.core.state import BLOCK
 from gsph_cli.physics.reconstruction import (half_step_density, half_step_pressure, hancock_left_state,
                                              hancock_right_state, muscl_left_state, muscl_right_state,
@@ -148,7 +148,7 @@ def sph_gradients(n, st, pr, corrected, minv, gr):
                 dv2 = v[j, 2] - v[i, 2] if d > 2 else 0.0
                 l = velocity_gradient_terms(l, v[j, 0] - v[i, 0], dv1, dv2, g0, g1, g2, d)
                 if corrected:  # M_ab += (x_j - x_i)_a g_b, x_j - x_i = -r n
-                    r = geo[k, GEO_R]
+                    r = geo[k, GEO_N + d]
                     m = velocity_gradient_terms(m, -(r * n0), -(r * n1), -(r * n2), g0, g1, g2, d)
             for b in range(d):
                 grad_rho[i, b] = s_rho[b]
@@ -271,7 +271,7 @@ def _pair_states(i, j, k, v, rho, p, c, mat, mat_eos, geo, order, dt, grad_rho, 
     of i's list. With half_step, the states start from the values predicted to t + dt/2
     (rho_h, p_h, v_h); a pair whose states are not admissible takes the particle values at t."""
     d = v.shape[1]
-    r = geo[k, GEO_R]
+    r = geo[k, GEO_N + d]
     n0 = geo[k, GEO_N]
     n1 = geo[k, GEO_N + 1] if d > 1 else 0.0
     n2 = geo[k, GEO_N + 2] if d > 2 else 0.0

@@ -11,9 +11,10 @@ write races and with results independent of the thread count.
 One set of lists per step serves every loop of the step: a new search's, or with a Verlet
 skin (PairLists) the pairs in reach kept from the lists of an earlier, wider search. Each
 entry also stores the pair geometry the loops would otherwise recompute in every gather:
-dW/dr(r_ij, h_ij), r_ij and n_ij = (x_i - x_j) / r_ij (rows of ``geo``, columns
-GEO_DWDR, GEO_R, GEO_N + a). Coincident pairs (r_ij = 0) carry no force and are
-left out.
+dW/dr(r_ij, h_ij), n_ij = (x_i - x_j) / r_ij and, for the schemes that read it, r_ij (rows of
+``geo``, columns GEO_DWDR, GEO_N + a and GEO_N + d; lists made without `distances` have no r
+column: the GSPH order-1 walks never read it, and a row of 1 + d columns is a quarter less
+memory traffic for each of them). Coincident pairs (r_ij = 0) carry no force and are left out.
 
 Storage: the entries of particle i are [first[i], first[i] + count[i]) of ``nbr``
 and ``geo``. The lists are symmetric (j lists i whenever i lists j), which the pair
@@ -34,9 +35,11 @@ from numba import njit, prange
 from gsph_cli.physics.kernels import kernel_dwdr
 
 _EMPTY = -1
+# The columns of a geo row. Kernels compile them in as constants, and Numba's cache of a module
+# that reads them keeps their old values until that module's file changes: a change here must
+# come with an edit of every module that reads them.
 GEO_DWDR = 0
-GEO_R = 1
-GEO_N = 2
+GEO_N = 1  # n_ij along axis a: GEO_N + a; r_ij (when stored) at GEO_N + d
 NO_GEOMETRY = -1  # the kernel code of a search that lists the pairs without their geometry
 
 
@@ -168,8 +171,9 @@ def sorted_candidates(rows, x, h, order, xh):
 
 @njit(cache=True, inline="always")
 def entry_geometry(k, i, j, x, h, kernel, d, geo):
-    """Row k of geo for the pair (i, j): dW/dr at the mean smoothing length, r, and n_ij =
-    (x_i - x_j) / r; all zero for a coincident pair, which then carries nothing."""
+    """Row k of geo for the pair (i, j): dW/dr at the mean smoothing length, n_ij =
+    (x_i - x_j) / r and r (if geo has its column); all zero for a coincident pair, which then
+    carries nothing."""
     r2 = 0.0
     for a in range(d):
         dx = x[i, a] - x[j, a]
@@ -181,7 +185,8 @@ def entry_geometry(k, i, j, x, h, kernel, d, geo):
         return
     r_inv = 1.0 / r
     geo[k, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (h[i] + h[j]), d)
-    geo[k, GEO_R] = r
+    if geo.shape[1] > GEO_N + d:
+        geo[k, GEO_N + d] = r
     for a in range(d):
         geo[k, GEO_N + a] = (x[i, a] - x[j, a]) * r_inv
 
@@ -202,7 +207,8 @@ def _listed_geometry(e, j, xi0, xi1, xi2, hi, x, h, kernel, d, geo):
     r = math.sqrt(r2)
     r_inv = 1.0 / r
     geo[e, GEO_DWDR] = kernel_dwdr(kernel, r, 0.5 * (hi + h[j]), d)
-    geo[e, GEO_R] = r
+    if geo.shape[1] > GEO_N + d:
+        geo[e, GEO_N + d] = r
     geo[e, GEO_N] = dx0 * r_inv
     if d > 1:
         geo[e, GEO_N + 1] = dx1 * r_inv
@@ -445,11 +451,17 @@ def _grown(a: np.ndarray, rows: int) -> np.ndarray:
     return np.empty((int(rows * 1.25) + 16,) + a.shape[1:], dtype=a.dtype)
 
 
+def geo_columns(dimension: int, distances: bool) -> int:
+    """The columns of a geo row: dW/dr, n_ij and, with distances, r_ij."""
+    return 1 + dimension + int(distances)
+
+
 class NeighbourSearch:
     """The neighbour lists and pair geometry of one step; buffers reused across steps."""
 
-    def __init__(self, dimension: int, kappa: float, kernel: int):
-        """kernel NO_GEOMETRY: the lists alone (their geo a placeholder row, never read)."""
+    def __init__(self, dimension: int, kappa: float, kernel: int, distances: bool = True):
+        """kernel NO_GEOMETRY: the lists alone (their geo a placeholder row, never read);
+        distances: geo has the r column."""
         self.d, self.kappa, self.kernel = dimension, float(kappa), kernel
         self.geometry = kernel != NO_GEOMETRY
         self.cap = 0  # slot size; 0 at first, so the first build sizes everything exactly
@@ -466,7 +478,7 @@ class NeighbourSearch:
         self.count = np.empty(0, dtype=np.int64)
         self.overflow = np.empty(0, dtype=np.int64)
         self.nbr = np.empty(0, dtype=np.int32)
-        self.geo = np.empty((0, 2 + dimension))
+        self.geo = np.empty((0, geo_columns(dimension, distances)))
         self.pairs = 0  # neighbour entries of the last build
 
     def _lists(self) -> Pairs:
@@ -642,10 +654,10 @@ class PairLists:
     moved too far for the skin to hold them (lists_hold), and after `renew` (a re-sort, a
     snapshot)."""
 
-    def __init__(self, dimension: int, kappa: float, kernel: int, skin: float = 0.0):
+    def __init__(self, dimension: int, kappa: float, kernel: int, skin: float = 0.0, distances: bool = True):
         self.kappa, self.kernel, self.skin = float(kappa), kernel, float(skin)
         search_kernel = kernel if skin == 0.0 else NO_GEOMETRY  # with a skin: its pairs, their geometry later
-        self.search = NeighbourSearch(dimension, self.kappa * (1.0 + self.skin), search_kernel)
+        self.search = NeighbourSearch(dimension, self.kappa * (1.0 + self.skin), search_kernel, distances)
         self.rows = 0  # rows (real and ghost) of the lists kept; 0: none
         self.x0 = np.empty((0, dimension))
         self.h0 = np.empty(0)
@@ -654,7 +666,7 @@ class PairLists:
         self.first = np.empty(0, dtype=np.int64)  # and packed: the step's lists
         self.count = np.empty(0, dtype=np.int64)
         self.nbr = np.empty(0, dtype=np.int32)
-        self.geo = np.empty((0, 2 + dimension))
+        self.geo = np.empty((0, geo_columns(dimension, distances)))
         self.pairs = 0  # neighbour entries of the step
         self.builds = 0  # searches made
         self.last: Pairs | None = None  # the step's Pairs

@@ -92,7 +92,7 @@ class Stepper:
         self.strength = materials.any_strength
         self.rz = scheme.axisymmetric
         n, d = particles.n, particles.dimension
-        self.lists = PairLists(d, self.kappa, scheme.kernel, scheme.neighbour_skin)
+        self.lists = PairLists(d, self.kappa, scheme.kernel, scheme.neighbour_skin, self._reads_distances())
         self.h_max = particles.h0 * scheme.h_max_factor
         self.rates = Rates(np.zeros((n, d)), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, d)))
         # Arrays with ghost rows: the extended particle fields, and work arrays read at j.
@@ -107,6 +107,10 @@ class Stepper:
         self.dt_last = 0.0  # the last step's dt (0: none yet): its rates bound the next
         if reorder:
             self.reorder()
+
+    def _reads_distances(self) -> bool:
+        """Whether a loop of the scheme reads r_ij from the lists (their geo's r column)."""
+        return True
 
     def _allocate(self, n: int, d: int) -> None:
         """The scheme's own work arrays (ghost rows: with self._work)."""

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from gsph_cli.core.neighbours import GEO_DWDR, GEO_N, GEO_R
+from gsph_cli.core.neighbours import GEO_DWDR, GEO_N
 from gsph_cli.core.state import BLOCK
 from gsph_cli.core.stepper import Stepper
 from gsph_cli.physics.eos import eos_pressure, eos_sound_speed
@@ -93,7 +93,7 @@ def correction_matrices(n, w, pr, d, L):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             B[:, :] = 0.0
             for k in range(first[i], first[i] + count[i]):
-                f = -w[nbr[k]] * geo[k, GEO_R] * geo[k, GEO_DWDR]  # (X_j - X_i) = -r n, g = dW/dr n
+                f = -w[nbr[k]] * geo[k, GEO_N + d] * geo[k, GEO_DWDR]  # (X_j - X_i) = -r n, g = dW/dr n
                 for a in range(d):
                     for b in range(d):
                         B[a, b] += f * geo[k, GEO_N + a] * geo[k, GEO_N + b]
@@ -314,7 +314,7 @@ def pair_forces(n, st, pr, ref, ts, springs, rz, acc, heat):
             for k in range(first[i], first[i] + count[i]):
                 j = nbr[k]
                 dwdr = geo[k, GEO_DWDR]
-                r0 = geo[k, GEO_R]
+                r0 = geo[k, GEO_N + d]
                 ww = w[i] * w[j]
                 for a in range(d):
                     t = 0.0
@@ -352,7 +352,7 @@ def reference_kernel_values(n, pr, h, kernel, d, W0):
     geo = pr.geo
     for i in range(n):
         for k in range(first[i], first[i] + count[i]):
-            W0[k] = kernel_w(kernel, geo[k, GEO_R], 0.5 * (h[i] + h[nbr[k]]), d)
+            W0[k] = kernel_w(kernel, geo[k, GEO_N + d], 0.5 * (h[i] + h[nbr[k]]), d)
 
 
 @njit(cache=True, parallel=True)
