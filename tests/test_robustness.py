@@ -63,6 +63,29 @@ def test_guard_stops_with_diagnosis_and_keeps_last_good_state(field, value, chec
     assert read_snapshot(out / "failed_state.h5")["step"] == d["step"]
 
 
+def test_the_rollback_restores_every_evolved_field_bit_for_bit():
+    """The copy kept before each step (on all threads, copy_flat) is what a rejected step
+    restores: every evolved field of a case with strength, whatever the step wrote."""
+    from gsph_cli.case import build_case
+    from gsph_cli.deck import load_deck
+    from gsph_cli.runner.simulation import Simulation
+
+    case = build_case(load_deck(DECKS / "taylor_bar_gsph.toml", ["bodies.*.spacing=1e-3"]))
+    sim = Simulation(case, None)
+    p = sim.particles
+    assert {"x", "v", "rho", "e", "h", "tau", "eps_p", "w_p", "w_dev"} <= set(sim._good)
+    rng = np.random.default_rng(5)
+    for name in sim._good:
+        getattr(p, name)[...] = rng.normal(size=getattr(p, name).shape)
+    kept = {name: getattr(p, name).copy() for name in sim._good}
+    sim._keep_good()
+    for name in sim._good:
+        getattr(p, name)[...] = np.nan
+    sim._restore_good()
+    for name in sim._good:
+        assert np.array_equal(getattr(p, name), kept[name]), name
+
+
 def test_domain_check(small_deck, tmp_path, monkeypatch, capsys):
     """The free ends of the small tube expand into vacuum and leave a tight domain."""
     monkeypatch.chdir(tmp_path)

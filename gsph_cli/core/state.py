@@ -19,6 +19,7 @@ from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit, prange
 
 
 @dataclass
@@ -109,3 +110,12 @@ class MaterialTable:
     @property
     def any_strength(self) -> bool:
         return bool(np.any(self.shear_modulus > 0.0))
+
+
+@njit(cache=True, parallel=True)
+def copy_flat(dst, src):
+    """dst[:] = src[:] for 1D float64 arrays, shared between the threads: the run loop's
+    rollback copy of the evolved fields every step (np.copyto runs on one thread: 1.18 ms a
+    step of the 77k bar, 2.3% of it, tools/profile_run_loop.py)."""
+    for k in prange(src.shape[0]):
+        dst[k] = src[k]

@@ -18,7 +18,7 @@ from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
 from gsph_cli.core.fields import FIELDS, evolved
 from gsph_cli.core.guard import CHECK_NAMES, OK, TIME_STEP, offending_particles
-from gsph_cli.core.state import Particles
+from gsph_cli.core.state import Particles, copy_flat
 from gsph_cli.core.stepper import REORDER_EVERY, Stepper
 from gsph_cli.core.timestep import NO_BOUND, PROBE, Vote, smallest
 from gsph_cli.deck import resolved_deck_text
@@ -321,11 +321,11 @@ class Simulation:
 
     def _keep_good(self) -> None:
         for name, saved in self._good.items():
-            np.copyto(saved, getattr(self.particles, name))
+            _copy(saved, getattr(self.particles, name))
 
     def _restore_good(self) -> None:
         for name, saved in self._good.items():
-            np.copyto(getattr(self.particles, name), saved)
+            _copy(getattr(self.particles, name), saved)
         self.stepper.refresh_eos()
 
     def _diagnose(self, check: int, first: int, dt: float, dt0: float) -> dict:
@@ -523,6 +523,15 @@ class Simulation:
             return []
         extra = (DECK, HISTORY) + ((OBSERVABLES_CSV,) if self.monitor is not None else ())
         return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in extra]
+
+
+def _copy(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst[...] = src, on all threads where both are contiguous (copy_flat on their flat views;
+    the reshape of any other array would be a copy, and the write lost)."""
+    if dst.flags.c_contiguous and src.flags.c_contiguous:
+        copy_flat(dst.reshape(-1), src.reshape(-1))
+    else:
+        np.copyto(dst, src)
 
 
 def _subset(p: Particles, k: int) -> Particles:
