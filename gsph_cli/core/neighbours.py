@@ -421,8 +421,8 @@ def slot_size(n_query, count, fraction, room):
 @njit(cache=True, parallel=True)
 def pair_geometry(n, x, h, kernel, pr):
     """The geometry of the same pairs at other positions (the deviatoric stage's predicted
-    positions, eq 29, with its own kernel; AVSPH's predicted state) into pr.geo: dW/dr, r and
-    n; zero for a pair that would coincide."""
+    positions, eq 29, with its own kernel; AVSPH's predicted state) into pr.geo: dW/dr, n and
+    (if pr.geo has its column) r; zero for a pair that would coincide."""
     d = x.shape[1]
     first = pr.first
     count = pr.count
