@@ -1,12 +1,11 @@
 """The GSPH hydrodynamic stage: SPH gradients (eq 21) and the Godunov rates (eq 20).
 
-Every loop runs per particle over its full neighbour list, in parallel, and reads
-the pair geometry (dW/dr, n_ij, and r_ij where the reconstructions read it) the neighbour search
-stored for each entry. A pair's
-Riemann problem is solved by each end from its own side (order 1) or once, by its lower
-index, and read by both (solved_once); either way the two ends use mirror-image solutions,
-bit for bit, so the pair forces are exactly antisymmetric and momentum is conserved to
-round-off.
+Every loop runs per particle over its full neighbour list, in parallel, and reads the pair
+geometry the neighbour search stored for each entry (dW/dr, n_ij, and r_ij where the
+reconstructions read it). A pair's Riemann problem is solved by each end from its own side
+(order 1) or once, by its lower index, and read by both (solved_once); either way the two ends
+use mirror-image solutions, bit for bit, so the pair forces are exactly antisymmetric and
+momentum is conserved to round-off.
 """
 
 import math
