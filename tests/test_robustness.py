@@ -63,13 +63,17 @@ def test_guard_stops_with_diagnosis_and_keeps_last_good_state(field, value, chec
     assert read_snapshot(out / "failed_state.h5")["step"] == d["step"]
 
 
-def test_the_rollback_restores_every_evolved_field_bit_for_bit():
-    """The copy kept before each step (on all threads, copy_flat) is what a rejected step
-    restores: every evolved field of a case with strength, whatever the step wrote."""
+@pytest.mark.parametrize("parallel_from", [0, 1 << 30])  # every field by copy_flat; every field by np.copyto
+def test_the_rollback_restores_every_evolved_field_bit_for_bit(parallel_from, monkeypatch):
+    """The copy kept before each step (copy_flat on all threads for a large field) is what a
+    rejected step restores: every evolved field of a case with strength, whatever the step
+    wrote."""
     from gsph_cli.case import build_case
     from gsph_cli.deck import load_deck
+    from gsph_cli.runner import simulation
     from gsph_cli.runner.simulation import Simulation
 
+    monkeypatch.setattr(simulation, "_PARALLEL_COPY", parallel_from)
     case = build_case(load_deck(DECKS / "taylor_bar_gsph.toml", ["bodies.*.spacing=1e-3"]))
     sim = Simulation(case, None)
     p = sim.particles

@@ -525,10 +525,15 @@ class Simulation:
         return [str(f) for f in self.series.files] + [str(self.out_dir / n) for n in extra]
 
 
+# Below this many values a parallel copy's start costs more than it saves (Sod, 800 particles:
+# the run loop's own cost 88 -> 105 us a step with copy_flat for every field).
+_PARALLEL_COPY = 1 << 16
+
+
 def _copy(dst: np.ndarray, src: np.ndarray) -> None:
-    """dst[...] = src, on all threads where both are contiguous (copy_flat on their flat views;
-    the reshape of any other array would be a copy, and the write lost)."""
-    if dst.flags.c_contiguous and src.flags.c_contiguous:
+    """dst[...] = src, on all threads for a large contiguous pair (copy_flat on their flat
+    views; the reshape of any other array would be a copy, and the write lost)."""
+    if src.size >= _PARALLEL_COPY and dst.flags.c_contiguous and src.flags.c_contiguous:
         copy_flat(dst.reshape(-1), src.reshape(-1))
     else:
         np.copyto(dst, src)
