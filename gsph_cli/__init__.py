@@ -21,4 +21,10 @@ os.environ.setdefault("GOMP_SPINCOUNT", "30000")
 # spawning threads (read when NumPy loads, so only if gsph is imported first).
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+# Numba's cache stamps a compiled function with its own file only; this stamps the package's
+# functions with every module of the package they import (jit_cache), before any is compiled.
+from gsph_cli.jit_cache import install as _install_jit_cache
+
+_install_jit_cache(os.path.dirname(os.path.abspath(__file__)))
+
 __version__ = "0.1.0"
