@@ -35,9 +35,8 @@ from numba import njit, prange
 from gsph_cli.physics.kernels import kernel_dwdr
 
 _EMPTY = -1
-# The columns of a geo row. Kernels compile them in as constants, and Numba's cache of a module
-# that reads them keeps their old values until that module's file changes: a change here must
-# come with an edit of every module that reads them.
+# The columns of a geo row. Kernels compile them in as constants (a change here recompiles
+# every module that imports them: gsph_cli.jit_cache).
 GEO_DWDR = 0
 GEO_N = 1  # n_ij along axis a: GEO_N + a; r_ij (when stored) at GEO_N + d
 NO_GEOMETRY = -1  # the kernel code of a search that lists the pairs without their geometry
