@@ -1,5 +1,6 @@
 """gsph: Godunov SPH (Connolly & Iannucci) for shocks and impact in fluids and solids."""
 
+import functools
 import os
 
 # Numba's threading layer here is GNU OpenMP. Its default keeps idle threads spinning for
@@ -24,7 +25,16 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 # Numba's cache stamps a compiled function with its own file only; this stamps the package's
 # functions with every module of the package they import (jit_cache), before any is compiled.
 from gsph_cli.jit_cache import install as _install_jit_cache
+from gsph_cli.jit_cache import package_digest as _package_digest
 
-_install_jit_cache(os.path.dirname(os.path.abspath(__file__)))
+_ROOT = os.path.dirname(os.path.abspath(__file__))
+_install_jit_cache(_ROOT)
 
 __version__ = "0.1.0"
+
+
+@functools.cache
+def source_id() -> str:
+    """The hash of the package's Python sources, recorded with each run beside __version__
+    (which every revision of the code shares): which code made a run's files."""
+    return _package_digest(_ROOT)

@@ -15,7 +15,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.text import Text
 
-from gsph_cli import __version__
+from gsph_cli import __version__, source_id
 from gsph_cli.deck import DeckError, load_deck
 from gsph_cli.run_files import DECK, FAILED_STATE, LOG, MANIFEST, SNAPSHOT_RE, SUMMARY
 from gsph_cli.runner.signals import Interrupted, SignalGuard
@@ -32,7 +32,7 @@ RERUN_FOLDER = "rerun"
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="gsph", description="Godunov SPH for shocks and impact in fluids and solids.")
-    ap.add_argument("--version", action="version", version=f"gsph {__version__}")
+    ap.add_argument("--version", action="version", version=f"gsph {__version__} (source {source_id()[:12]})")
     sub = ap.add_subparsers(dest="command", required=True)
 
     def deck_args(p):
@@ -412,7 +412,7 @@ def _how_to_go_on(result, args, out_dir: Path) -> str:
 def _summary(case, args, result, threads: int, restart, guard: SignalGuard, out_dir: Path) -> dict:
     """summary.json; a run interrupted before its first step has no result but a summary.
     Its files: those the run wrote, then run.log, the manifest and summary.json itself."""
-    base = {"gsph_version": __version__, "case": case.name, "t_end": case.t_end,
+    base = {"gsph_version": __version__, "gsph_source": source_id(), "case": case.name, "t_end": case.t_end,
             "restarted_from": str(args.restart) if args.restart else None, "threads": threads,
             "peak_memory_bytes": peak_memory_bytes()}
     own = [str(out_dir / name) for name in (LOG, MANIFEST, SUMMARY)]

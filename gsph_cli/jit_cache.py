@@ -112,6 +112,20 @@ def source_stamp(root: str, path: str) -> str:
     return h.hexdigest()
 
 
+def package_digest(root: str) -> str:
+    """The hash of every Python file of the package at root, each named by its path in it:
+    which code ran, where every revision carries the same version number."""
+    h = hashlib.sha256()
+    for dirpath, dirnames, filenames in os.walk(root):
+        dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")  # a fixed order of visits
+        for name in sorted(filenames):
+            if name.endswith(".py"):
+                path = os.path.join(dirpath, name)
+                h.update(os.path.relpath(path, os.path.dirname(root)).encode() + b"\0")
+                h.update(_file_digest(path))
+    return h.hexdigest()
+
+
 @cache
 def _file_digest(path: str) -> bytes:
     with open(path, "rb") as f:

@@ -132,3 +132,18 @@ def test_files_outside_the_package_are_stamped_when_they_import_it(tmp_path, imp
     script = tmp_path / "study.py"
     script.write_text("from gsph_cli.physics.two_shock import two_shock\n" if imports else "import numpy\n")
     assert jit_cache._root_for(str(script)) == (ROOT if imports else None)
+
+
+def test_the_package_digest_follows_its_python_sources_only(tmp_path):
+    pkg = _package(tmp_path)
+    root = str(pkg)
+    first = jit_cache.package_digest(root)
+    (pkg / "__pycache__").mkdir()
+    (pkg / "__pycache__" / "a.f-3.py311.nbi").write_bytes(b"cache")
+    (pkg / "notes.txt").write_text("not code")
+    assert jit_cache.package_digest(root) == first
+    jit_cache._file_digest.cache_clear()  # read once per process: a new process reads the edit
+    _edit(pkg, "c.py", "X = 1", "X = 2")
+    edited = jit_cache.package_digest(root)
+    (pkg / "d.py").write_text("")
+    assert len({first, edited, jit_cache.package_digest(root)}) == 3

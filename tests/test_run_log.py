@@ -11,6 +11,7 @@ import h5py
 import pytest
 from rich.console import Console
 
+from gsph_cli import source_id
 from gsph_cli.cli import main
 from gsph_cli.runner import progress as progress_mod
 from gsph_cli.runner.progress import RecentRate, RunLog, RunProgress, clock
@@ -25,7 +26,7 @@ def run_dir(small_deck, tmp_path, monkeypatch, capsys):
 
 def test_header_names_what_runs(run_dir):
     _, shown = run_dir
-    for text in ("gsph 0.1.0", "case 'sod_small', 1D, 120 particles in 2 bodies", "stages: GSPH order 2",
+    for text in (f"gsph 0.1.0 (source {source_id()[:12]})", "case 'sod_small', 1D, 120 particles in 2 bodies", "stages: GSPH order 2",
                  "exact Riemann solver", "threads: 1", "output: out/"):
         assert text in shown, text
 
@@ -37,6 +38,14 @@ def test_run_log_holds_what_the_terminal_showed(run_dir):
     assert any("case 'sod_small'" in line for line in stamped)
     assert "gsph run summary" in log and "gsph run summary" in shown
     assert "completed (exit 0)" in log
+
+
+def test_the_run_records_which_code_made_it(run_dir):
+    out, _ = run_dir
+    assert json.loads((out / "summary.json").read_text())["gsph_source"] == source_id()
+    with h5py.File(out / "snap_00001.h5") as f:
+        assert f.attrs["gsph_source"] == source_id()
+    assert len(source_id()) == 64
 
 
 def test_summary_counts_every_file_written(run_dir):

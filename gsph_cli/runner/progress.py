@@ -12,7 +12,7 @@ from rich.console import Console
 from rich.table import Column
 from rich.table import Table
 
-from gsph_cli import __version__
+from gsph_cli import __version__, source_id
 from gsph_cli.run_files import LOG
 
 _LINE_INTERVAL = 5.0  # seconds between plain progress lines
@@ -112,7 +112,7 @@ def header_lines(case, deck_path: Path, particles: int, threads: int, out_dir: P
         bounds.append("periodic in " + ", ".join("xyz"[p.axis] for p in case.periodic))
     o = case.deck["output"]
     return [
-        f"gsph {__version__}: {deck_path}",
+        f"gsph {__version__} (source {source_id()[:12]}): {deck_path}",
         f"  case {case.name!r}, {geometry}, {particles} particles in {len(case.body_names)} bod"
         f"{'y' if len(case.body_names) == 1 else 'ies'}, t_end = {case.t_end:g} s",
         f"  stages: {'; '.join(stages)}" + (f"; {', '.join(bounds)}" if bounds else ""),

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gsph_cli import __version__
+from gsph_cli import __version__, source_id
 from gsph_cli.analysis.energy import budget, energy_parts, numerical_dissipation
 from gsph_cli.analysis.monitor import Monitor
 from gsph_cli.case import Case
@@ -290,7 +290,8 @@ class Simulation:
             self._claim(self.out_dir / name)
         write_text_atomic(self.out_dir / DECK, deck_text)
         self.history.start(self.out_dir / HISTORY)
-        self.attrs = {"deck": deck_text, "gsph_version": __version__, "dimension": self.case.dimension,
+        self.attrs = {"deck": deck_text, "gsph_version": __version__, "gsph_source": source_id(),
+                      "dimension": self.case.dimension,
                       "units": "SI (m, kg, s, Pa, J/kg)", "initial_totals": self.initial.to_json()}
         if self.run_folder is not None:
             self.attrs["run_id"] = self.run_folder.run_id
