@@ -273,13 +273,16 @@ def _load_restart(path: Path, case, particles: int, force: bool, err: Console):
         err.print(f"error: --restart {path}: not a snapshot file")
         return None
     try:
-        restart, run_id, differs = load_restart(path, case, particles, force)
+        restart, run_id, differs, source = load_restart(path, case, particles, force)
     except RestartError as exc:
         for problem in exc.problems:
             err.print(f"error: --restart {path}: {problem}")
         return None
     for d in differs:  # only with --force-restart
         err.print(f"warning: --restart {path}: the deck differs: {d}")
+    if source != source_id():
+        wrote = f"other code (source {source[:12]})" if source else "a gsph that did not record its source"
+        err.print(f"note: --restart {path}: written by {wrote}; the run goes on with source {source_id()[:12]}")
     return restart, run_id
 
 

@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+from gsph_cli import source_id
 from gsph_cli.cli import main
 from gsph_cli.output import read_snapshot
 
@@ -193,6 +194,27 @@ def test_restart_continues_the_snapshots_own_folder(small_deck, tmp_path, monkey
     assert main(["run", "--quiet", "--out", "out", "--restart", str(snap), str(small_deck)]) == 2
     assert "holds another run" in capsys.readouterr().err
     assert _state(tmp_path / "out") == other
+
+
+@pytest.mark.parametrize("source, note", [
+    (None, ""),  # the same code: nothing to say
+    ("0" * 64, "written by other code (source 000000000000)"),
+    ("", "written by a gsph that did not record its source"),
+])
+def test_a_restart_says_when_other_code_wrote_its_snapshot(small_deck, tmp_path, monkeypatch, capsys, source, note):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--quiet", "--out", "a", str(small_deck)]) == 0
+    snap = tmp_path / "a" / "snap_00001.h5"
+    if source is not None:
+        with h5py.File(snap, "r+") as f:
+            if source:
+                f.attrs["gsph_source"] = source
+            else:
+                del f.attrs["gsph_source"]
+    capsys.readouterr()
+    assert main(["run", "--quiet", "--restart", str(snap), str(small_deck)]) == 0
+    err = capsys.readouterr().err
+    assert (note in err and f"the run goes on with source {source_id()[:12]}" in err) if note else "note:" not in err
 
 
 @pytest.mark.parametrize("change, key", [

@@ -34,9 +34,10 @@ class RestartError(Exception):
         super().__init__("\n".join(problems))
 
 
-def load_restart(path: Path, case: Case, particles: int, force: bool) -> tuple[Restart, str, list[str]]:
-    """The restart state of the snapshot at path, its run id, and the deck keys that
-    differ (allowed only when force). RestartError says everything that is wrong."""
+def load_restart(path: Path, case: Case, particles: int, force: bool) -> tuple[Restart, str, list[str], str | None]:
+    """The restart state of the snapshot at path, its run id, the deck keys that differ
+    (allowed only when force), and the gsph_source of the code that wrote it (None from a
+    version that did not record it). RestartError says everything that is wrong."""
     try:
         with h5py.File(path, "r") as f:
             attrs, data, problems = _read(f, case, particles)
@@ -50,14 +51,15 @@ def load_restart(path: Path, case: Case, particles: int, force: bool) -> tuple[R
                             + "; ".join(differs) + " (restart with the deck that wrote it, its deck.toml, or pass "
                             "--force-restart)"])
     restart = Restart(_particles(data, case.dimension), attrs["time"], attrs["step"], attrs["initial_totals"])
-    return restart, attrs["run_id"], differs
+    return restart, attrs["run_id"], differs, attrs["gsph_source"]
 
 
 def _read(f: h5py.File, case: Case, n: int) -> tuple[dict, dict, list[str]]:
     problems: list[str] = []
     attrs = {"time": _number(f, "time", problems), "step": _integer(f, "step", problems),
              "dimension": _integer(f, "dimension", problems), "deck": _text(f, "deck", problems),
-             "run_id": _text(f, "run_id", problems), "initial_totals": _totals(f, case.dimension, problems)}
+             "run_id": _text(f, "run_id", problems), "initial_totals": _totals(f, case.dimension, problems),
+             "gsph_source": _text(f, "gsph_source", []) if "gsph_source" in f.attrs else None}
     t = attrs["time"]
     if t is not None and not (math.isfinite(t) and 0.0 <= t < case.t_end):
         problems.append(f"time: must be finite, >= 0 and before case.t_end = {case.t_end:g} s, got {t!r}"
