@@ -121,6 +121,9 @@ def dependencies(root: str, path: str) -> list[str]:
     return sorted(seen)
 
 
+_stamps: dict = {}  # (roots, path): (its files, their stat keys, the stamp)
+
+
 def source_stamp(roots: tuple[str, ...], path: str) -> str:
     """The hash of path and of the files of each package of roots it depends on
     (dependencies), each named by its path. Kept while none of those files changes (a module's
@@ -140,11 +143,9 @@ def source_stamp(roots: tuple[str, ...], path: str) -> str:
     for f, st in zip(files, stats):
         h.update(_name(roots, f).encode() + b"\0")
         h.update(_file_digest_at(f, *st))
-    _stamps[key] = (files, stats, h.hexdigest())
-    return _stamps[key][2]
-
-
-_stamps: dict = {}  # (roots, path): (its files, their stat keys, the stamp)
+    stamp = h.hexdigest()
+    _stamps[key] = (files, stats, stamp)
+    return stamp
 
 
 def _name(roots: tuple[str, ...], path: str) -> str:
